@@ -1,0 +1,488 @@
+"""Numba kernels of the planar inextensible rod: residual, banded Jacobian, banded LU solve and
+the generalized-alpha time step. Plain float64 arrays and integer codes only; nothing here raises,
+failures come back as status codes.
+
+Discretization (docs/model.md). ``N`` segments of length ``h = L/N``; nodes ``i = 0..N`` carry
+positions ``r_i``; segments ``j = 0..N-1`` carry the tangent angle ``theta_j`` and the internal
+force ``n_j`` (force of the part s > s_j on the part s < s_j, a Lagrange multiplier of the
+inextensibility constraint). The unknown vector ``u`` interleaves them,
+
+    u = [x_0, y_0, th_0, nx_0, ny_0, x_1, ..., nx_{N-1}, ny_{N-1}, x_N, y_N],  len 5N + 2,
+
+so node ``i`` sits at ``5i``, segment ``j`` at ``5j + 2`` and its force at ``5j + 3``. Velocity
+``v`` and acceleration ``acc`` share the layout (their force slots are unused). Equations, rows
+in the same layout (planar Kirchhoff rod, physics.md section 2):
+
+* node i, translation:  m w_i r_i'' = n_i - n_{i-1} + w_i (f_drag + f_pert) + f_follower,i
+  (w_i = h inside, h/2 at the ends; a fixed coordinate replaces its row by ``x - x_end = 0``);
+* segment j, rotation:  rhoI h th_j'' = M_{j+1} - M_j + h e_z.(t_j x n_j),
+  M_i = EI (th_i - th_{i-1}) / h inside, 2 EI (th_0 - th_clamp) / h at a clamp, 0 otherwise;
+* segment j, constraint: r_{j+1} - r_j - h t_j = 0 (every segment exactly h long).
+
+The follower force of segment j, -sigma F h t_j, is shared equally by its two nodes; drag acts
+at the nodes with the node tangent at angle (th_{j-1} + th_j) / 2.
+
+Time stepping: generalized-alpha for constrained mechanical systems in the form of Arnold &
+Bruls (2007, Multibody Syst. Dyn. 18:185) with Chung & Hulbert (1993) parameters: the equations
+hold exactly at t_{n+1}; a pseudo-acceleration ``a`` obeys
+(1 - am) a_{n+1} + am a_n = (1 - af) acc_{n+1} + af acc_n and drives the Newmark updates.
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+# integer codes
+BC_FREE, BC_PINNED, BC_CLAMPED = 0, 1, 2
+DRAG_NONE, DRAG_STOKES, DRAG_MORRISON = 0, 1, 2
+
+# float parameter vector p
+P_L, P_H, P_M, P_EI, P_RHOI, P_FS, P_CN, P_CT = 0, 1, 2, 3, 4, 5, 6, 7
+P_X0, P_Y0, P_TH0, P_XL, P_YL, P_THL, P_PAMP, P_PDUR = 8, 9, 10, 11, 12, 13, 14, 15
+P_SIZE = 16
+# integer code vector c
+C_N, C_BC0, C_BCL, C_DRAG = 0, 1, 2, 3
+C_SIZE = 4
+
+# band: A[r, col] is stored at B[r, col - r + KL]; room for LU fill up to col = r + KL + KU
+KL = 5
+KU = 5
+BW = 2 * KL + KU + 1
+
+# status codes of a step / a run
+OK, NEWTON_FAILED, NOT_FINITE, SINGULAR = 0, 1, 2, 3
+
+
+@njit(cache=True)
+def n_unknowns(N):
+    return 5 * N + 2
+
+
+@njit(cache=True)
+def is_q(k):
+    """True for position/angle slots, False for the internal-force slots."""
+    return k % 5 < 3
+
+
+@njit(cache=True)
+def _add(B, r, col, val):
+    B[r, col - r + KL] += val
+
+
+@njit(cache=True)
+def assemble(u, v, acc, t, p, c, ck, cv, ca, mode, R, B):
+    """Residual ``R`` and Jacobian ``ck dR/du + cv dR/dv + ca dR/dacc`` into band ``B``.
+
+    mode 0: the equations of motion (static solves use v = acc = 0, ca = cv = 0).
+    mode 1: acceleration level, for consistent initial accelerations: unknowns (acc, n), the
+    constraint rows differentiated twice in time; call with ck = cv = 0, ca = 1.
+    """
+    N = c[C_N]
+    L, h, m, EI, rhoI = p[P_L], p[P_H], p[P_M], p[P_EI], p[P_RHOI]
+    sF, cn, ct = p[P_FS], p[P_CN], p[P_CT]
+    bc0, bcL, drag = c[C_BC0], c[C_BCL], c[C_DRAG]
+    cl = ck if mode == 0 else 1.0   # weight of the force (multiplier) columns
+    R[:] = 0.0
+    B[:, :] = 0.0
+    pulse = 0.0
+    if p[P_PAMP] != 0.0 and t < p[P_PDUR]:
+        pulse = p[P_PAMP] * math.sin(math.pi * t / p[P_PDUR])
+    h2 = 0.5 * h
+    # ---- node rows: translation
+    for i in range(N + 1):
+        ix = 5 * i
+        iy = ix + 1
+        fixed = (i == 0 and bc0 != BC_FREE) or (i == N and bcL != BC_FREE)
+        if fixed:
+            if mode == 0:
+                xe = p[P_X0] if i == 0 else p[P_XL]
+                ye = p[P_Y0] if i == 0 else p[P_YL]
+                R[ix] = u[ix] - xe
+                R[iy] = u[iy] - ye
+                _add(B, ix, ix, ck)
+                _add(B, iy, iy, ck)
+            else:
+                R[ix] = acc[ix]
+                R[iy] = acc[iy]
+                _add(B, ix, ix, 1.0)
+                _add(B, iy, iy, 1.0)
+            continue
+        w = h if (0 < i < N) else h2
+        R[ix] = m * w * acc[ix]
+        R[iy] = m * w * acc[iy]
+        _add(B, ix, ix, ca * m * w)
+        _add(B, iy, iy, ca * m * w)
+        if i < N:       # -n_i
+            R[ix] -= u[5 * i + 3]
+            R[iy] -= u[5 * i + 4]
+            _add(B, ix, 5 * i + 3, -cl)
+            _add(B, iy, 5 * i + 4, -cl)
+        if i > 0:       # +n_{i-1}
+            R[ix] += u[5 * i - 2]
+            R[iy] += u[5 * i - 1]
+            _add(B, ix, 5 * i - 2, cl)
+            _add(B, iy, 5 * i - 1, cl)
+        jlo = i - 1 if i > 0 else 0
+        jhi = i if i < N else N - 1
+        # follower force: residual carries -f = +sigma F h/2 t_j per adjacent segment
+        if sF != 0.0:
+            for j in range(jlo, jhi + 1):
+                th = u[5 * j + 2]
+                cs, sn = math.cos(th), math.sin(th)
+                R[ix] += sF * h2 * cs
+                R[iy] += sF * h2 * sn
+                _add(B, ix, 5 * j + 2, -ck * sF * h2 * sn)
+                _add(B, iy, 5 * j + 2, ck * sF * h2 * cs)
+        # drag: residual carries -f_D = g_n(u_n) nu + g_t(u_t) tau
+        if drag != DRAG_NONE:
+            wj = 0.5 if jlo != jhi else 1.0
+            phi = 0.0
+            for j in range(jlo, jhi + 1):
+                phi += wj * u[5 * j + 2]
+            tx, ty = math.cos(phi), math.sin(phi)
+            nxv, nyv = -ty, tx
+            vx, vy = v[ix], v[iy]
+            ut = vx * tx + vy * ty
+            un = vx * nxv + vy * nyv
+            if drag == DRAG_STOKES:
+                gn, gnp, gt, gtp = cn * un, cn, ct * ut, ct
+            else:
+                gn, gnp = cn * abs(un) * un, 2.0 * cn * abs(un)
+                gt, gtp = ct * abs(ut) * ut, 2.0 * ct * abs(ut)
+            R[ix] += w * (gn * nxv + gt * tx)
+            R[iy] += w * (gn * nyv + gt * ty)
+            _add(B, ix, ix, cv * w * (gnp * nxv * nxv + gtp * tx * tx))
+            _add(B, ix, iy, cv * w * (gnp * nxv * nyv + gtp * tx * ty))
+            _add(B, iy, ix, cv * w * (gnp * nyv * nxv + gtp * ty * tx))
+            _add(B, iy, iy, cv * w * (gnp * nyv * nyv + gtp * ty * ty))
+            dgx = (gt - gnp * ut) * nxv + (gtp * un - gn) * tx
+            dgy = (gt - gnp * ut) * nyv + (gtp * un - gn) * ty
+            for j in range(jlo, jhi + 1):
+                _add(B, ix, 5 * j + 2, ck * w * wj * dgx)
+                _add(B, iy, 5 * j + 2, ck * w * wj * dgy)
+        if pulse != 0.0:
+            R[iy] -= w * pulse * (i * h / L)
+    # ---- segment rows: rotation and constraint
+    kb = EI / h
+    for j in range(N):
+        r = 5 * j + 2
+        th = u[r]
+        cs, sn = math.cos(th), math.sin(th)
+        fx, fy = u[r + 1], u[r + 2]
+        R[r] = rhoI * h * acc[r]
+        _add(B, r, r, ca * rhoI * h)
+        # -(M_{j+1} - M_j)
+        if j + 1 < N:
+            R[r] -= kb * (u[r + 5] - th)
+            _add(B, r, r + 5, -ck * kb)
+            _add(B, r, r, ck * kb)
+        elif bcL == BC_CLAMPED:
+            R[r] -= 2.0 * kb * (p[P_THL] - th)
+            _add(B, r, r, 2.0 * ck * kb)
+        if j > 0:
+            R[r] += kb * (th - u[r - 5])
+            _add(B, r, r, ck * kb)
+            _add(B, r, r - 5, -ck * kb)
+        elif bc0 == BC_CLAMPED:
+            R[r] += 2.0 * kb * (th - p[P_TH0])
+            _add(B, r, r, 2.0 * ck * kb)
+        # -h e_z.(t x n)
+        R[r] -= h * (cs * fy - sn * fx)
+        _add(B, r, r, ck * h * (sn * fy + cs * fx))
+        _add(B, r, r + 1, cl * h * sn)
+        _add(B, r, r + 2, -cl * h * cs)
+        # constraint rows
+        rx, ry = r + 1, r + 2
+        i0, i1 = 5 * j, 5 * j + 5
+        g = 1.0 if mode == 1 else ck
+        if mode == 0:
+            R[rx] = u[i1] - u[i0] - h * cs
+            R[ry] = u[i1 + 1] - u[i0 + 1] - h * sn
+        else:
+            w2 = v[r] * v[r]
+            R[rx] = acc[i1] - acc[i0] + h * sn * acc[r] + h * cs * w2
+            R[ry] = acc[i1 + 1] - acc[i0 + 1] - h * cs * acc[r] + h * sn * w2
+        _add(B, rx, i1, g)
+        _add(B, rx, i0, -g)
+        _add(B, rx, r, g * h * sn)
+        _add(B, ry, i1 + 1, g)
+        _add(B, ry, i0 + 1, -g)
+        _add(B, ry, r, -g * h * cs)
+
+
+@njit(cache=True)
+def band_solve(B, rhs, n):
+    """Solve A x = rhs in place (x returned in ``rhs``) by banded Gaussian elimination with
+    partial pivoting (the saddle-point structure has zero diagonal blocks). ``B`` is destroyed.
+    Returns OK or SINGULAR."""
+    for k in range(n):
+        rmax = min(k + KL, n - 1)
+        cmax = min(k + KL + KU, n - 1)
+        piv = k
+        amax = abs(B[k, KL])
+        for r in range(k + 1, rmax + 1):
+            a = abs(B[r, k - r + KL])
+            if a > amax:
+                amax = a
+                piv = r
+        if not (amax > 0.0) or not math.isfinite(amax):
+            return SINGULAR
+        if piv != k:
+            for col in range(k, cmax + 1):
+                tmp = B[k, col - k + KL]
+                B[k, col - k + KL] = B[piv, col - piv + KL]
+                B[piv, col - piv + KL] = tmp
+            tmp = rhs[k]
+            rhs[k] = rhs[piv]
+            rhs[piv] = tmp
+        d = B[k, KL]
+        for r in range(k + 1, rmax + 1):
+            lf = B[r, k - r + KL] / d
+            if lf != 0.0:
+                for col in range(k + 1, cmax + 1):
+                    B[r, col - r + KL] -= lf * B[k, col - k + KL]
+                rhs[r] -= lf * rhs[k]
+    for k in range(n - 1, -1, -1):
+        s = rhs[k]
+        cmax = min(k + KL + KU, n - 1)
+        for col in range(k + 1, cmax + 1):
+            s -= B[k, col - k + KL] * rhs[col]
+        rhs[k] = s / B[k, KL]
+    return OK
+
+
+@njit(cache=True)
+def energies(u, v, p, c, out):
+    """out[0] = bending energy E_B, out[1] = kinetic energy E_K (translation + rotation), J.
+    E_B = sum EI (th_i - th_{i-1})^2 / (2h) (+ EI (th - th_clamp)^2 / h per clamp), consistent
+    with the moments of :func:`assemble`."""
+    N = c[C_N]
+    h, m, EI, rhoI = p[P_H], p[P_M], p[P_EI], p[P_RHOI]
+    eb = 0.0
+    for j in range(1, N):
+        d = u[5 * j + 2] - u[5 * j - 3]
+        eb += 0.5 * EI * d * d / h
+    if c[C_BC0] == BC_CLAMPED:
+        d = u[2] - p[P_TH0]
+        eb += EI * d * d / h
+    if c[C_BCL] == BC_CLAMPED:
+        d = u[5 * N - 3] - p[P_THL]
+        eb += EI * d * d / h
+    ek = 0.0
+    for i in range(N + 1):
+        w = h if (0 < i < N) else 0.5 * h
+        ek += 0.5 * m * w * (v[5 * i] ** 2 + v[5 * i + 1] ** 2)
+    for j in range(N):
+        ek += 0.5 * rhoI * h * v[5 * j + 2] ** 2
+    out[0] = eb
+    out[1] = ek
+
+
+@njit(cache=True)
+def powers(u, v, t, p, c, out):
+    """Power of the external loads at one instant, W: out[0] follower force, out[1] drag
+    (<= 0), out[2] perturbation load."""
+    N = c[C_N]
+    L, h, sF, cn, ct = p[P_L], p[P_H], p[P_FS], p[P_CN], p[P_CT]
+    drag = c[C_DRAG]
+    pulse = 0.0
+    if p[P_PAMP] != 0.0 and t < p[P_PDUR]:
+        pulse = p[P_PAMP] * math.sin(math.pi * t / p[P_PDUR])
+    pf = 0.0
+    pd = 0.0
+    pp = 0.0
+    for j in range(N):
+        th = u[5 * j + 2]
+        vx = 0.5 * (v[5 * j] + v[5 * j + 5])
+        vy = 0.5 * (v[5 * j + 1] + v[5 * j + 6])
+        pf -= sF * h * (math.cos(th) * vx + math.sin(th) * vy)
+    for i in range(N + 1):
+        w = h if (0 < i < N) else 0.5 * h
+        vx, vy = v[5 * i], v[5 * i + 1]
+        if drag != DRAG_NONE:
+            jlo = i - 1 if i > 0 else 0
+            jhi = i if i < N else N - 1
+            phi = 0.5 * (u[5 * jlo + 2] + u[5 * jhi + 2])
+            tx, ty = math.cos(phi), math.sin(phi)
+            ut = vx * tx + vy * ty
+            un = -vx * ty + vy * tx
+            if drag == DRAG_STOKES:
+                pd -= w * (cn * un * un + ct * ut * ut)
+            else:
+                pd -= w * (cn * abs(un) * un * un + ct * abs(ut) * ut * ut)
+        pp += w * pulse * (i * h / L) * vy
+    out[0] = pf
+    out[1] = pd
+    out[2] = pp
+
+
+@njit(cache=True)
+def initial_acceleration(u, v, t, p, c, R, B, acc):
+    """Consistent acc(0) and internal forces n(0) for a state (u, v) that satisfies the
+    constraints: solves [M G^T; G 0] [acc; n] = [f; -Gdot v] (one linear solve). Returns status."""
+    n = u.shape[0]
+    acc[:] = 0.0
+    assemble(u, v, acc, t, p, c, 0.0, 0.0, 1.0, 1, R, B)
+    for k in range(n):
+        R[k] = -R[k]
+    st = band_solve(B, R, n)
+    if st != OK:
+        return st
+    for k in range(n):
+        if is_q(k):
+            acc[k] = R[k]
+        else:
+            u[k] += R[k]
+    return OK
+
+
+@njit(cache=True)
+def galpha_coefficients(rho_inf):
+    """(alpha_m, alpha_f, gamma, beta) of Chung & Hulbert (1993) for spectral radius rho_inf,
+    in the convention where alpha weights the old step (physics.md section 2)."""
+    am = (2.0 * rho_inf - 1.0) / (rho_inf + 1.0)
+    af = rho_inf / (rho_inf + 1.0)
+    gamma = 0.5 - am + af
+    beta = 0.25 * (1.0 - am + af) ** 2
+    return am, af, gamma, beta
+
+
+@njit(cache=True)
+def step(u, v, a, acc, t, dt, p, c, rho_inf, tol, max_it, R, B):
+    """One generalized-alpha step from t to t + dt, in place. Returns (status, iterations).
+    Convergence: max |du| over positions / L and angles <= tol. On failure the state is garbage
+    and the caller restores it."""
+    n = u.shape[0]
+    L = p[P_L]
+    am, af, gamma, beta = galpha_coefficients(rho_inf)
+    # predictor: acc_{n+1} = acc_n
+    for k in range(n):
+        if is_q(k):
+            an = a[k]
+            a_new = ((1.0 - af) * acc[k] + af * acc[k] - am * an) / (1.0 - am)
+            u[k] += dt * v[k] + dt * dt * ((0.5 - beta) * an + beta * a_new)
+            v[k] += dt * ((1.0 - gamma) * an + gamma * a_new)
+            a[k] = a_new
+    cu = 1.0 / (beta * dt * dt)
+    cvv = gamma / (beta * dt)
+    caa = (1.0 - am) / ((1.0 - af) * beta * dt * dt)
+    t1 = t + dt
+    for it in range(1, max_it + 1):
+        assemble(u, v, acc, t1, p, c, 1.0, cvv, caa, 0, R, B)
+        for k in range(n):
+            R[k] = -R[k]
+        st = band_solve(B, R, n)
+        if st != OK:
+            return st, it
+        err = 0.0
+        for k in range(n):
+            d = R[k]
+            if not math.isfinite(d):
+                return NOT_FINITE, it
+            u[k] += d
+            if is_q(k):
+                v[k] += cvv * d
+                acc[k] += caa * d
+                a[k] += cu * d
+                e = abs(d) if k % 5 == 2 else abs(d) / L
+                if e > err:
+                    err = e
+        if err <= tol:
+            return OK, it
+    return NEWTON_FAILED, max_it
+
+
+@njit(cache=True)
+def run(u, v, a, acc, work, t0, dt, n_steps, save_every, p, c, ctrl,
+        out_t, out_u, out_v, out_e, stats):
+    """Integrate ``n_steps`` steps of size ``dt`` from ``t0``, in place on the state
+    (u, v, a, acc, work = [W_F, D, W_pert], D >= 0 the energy lost to drag).
+
+    ctrl = [rho_inf, tol, max_it, max_halvings]. A step whose Newton iteration fails is retried
+    as 2, 4, ... 2**max_halvings sub-steps. Saves every ``save_every`` steps (sample 0 = the
+    initial state): out_t (n_save,), out_u/out_v (n_save, n), out_e (n_save, 5) = E_B, E_K, W_F,
+    D, W_pert. Work and dissipation are integrated by the trapezoid rule on the step's end
+    points, consistent with the second-order scheme.
+
+    stats (int64, 6): [status, steps done, newton iterations, retried steps, max iterations of a
+    step, samples written]. Returns nothing; never raises.
+    """
+    n = u.shape[0]
+    rho_inf, tol = ctrl[0], ctrl[1]
+    max_it, max_halv = int(ctrl[2]), int(ctrl[3])
+    R = np.empty(n)
+    B = np.empty((n, BW))
+    su = np.empty(n)
+    sv = np.empty(n)
+    sa = np.empty(n)
+    sacc = np.empty(n)
+    e2 = np.empty(2)
+    pw0 = np.empty(3)
+    pw1 = np.empty(3)
+    stats[:] = 0
+    t = t0
+    powers(u, v, t, p, c, pw0)
+    k_save = 0
+    if save_every > 0:
+        energies(u, v, p, c, e2)
+        out_t[0] = t
+        out_u[0, :] = u
+        out_v[0, :] = v
+        out_e[0, 0], out_e[0, 1] = e2[0], e2[1]
+        out_e[0, 2], out_e[0, 3], out_e[0, 4] = work[0], work[1], work[2]
+        k_save = 1
+    for s in range(n_steps):
+        su[:] = u
+        sv[:] = v
+        sa[:] = a
+        sacc[:] = acc
+        ok = False
+        for lev in range(max_halv + 1):
+            nsub = 1 << lev
+            h_sub = dt / nsub
+            good = True
+            tt = t
+            pa = pw0.copy()
+            wk = work.copy()
+            for _ in range(nsub):
+                st, its = step(u, v, a, acc, tt, h_sub, p, c, rho_inf, tol, max_it, R, B)
+                stats[2] += its
+                if its > stats[4]:
+                    stats[4] = its
+                if st != OK:
+                    good = False
+                    break
+                tt += h_sub
+                powers(u, v, tt, p, c, pw1)
+                # W_F and W_pert accumulate power; D accumulates minus the drag power
+                wk[0] += 0.5 * h_sub * (pa[0] + pw1[0])
+                wk[1] -= 0.5 * h_sub * (pa[1] + pw1[1])
+                wk[2] += 0.5 * h_sub * (pa[2] + pw1[2])
+                pa[:] = pw1
+            if good:
+                ok = True
+                work[0], work[1], work[2] = wk[0], wk[1], wk[2]
+                pw0[:] = pa
+                if lev > 0:
+                    stats[3] += 1
+                break
+            u[:] = su
+            v[:] = sv
+            a[:] = sa
+            acc[:] = sacc
+        if not ok:
+            stats[0] = NEWTON_FAILED
+            stats[5] = k_save
+            return
+        t = t0 + (s + 1) * dt
+        stats[1] = s + 1
+        if save_every > 0 and (s + 1) % save_every == 0 and k_save < out_t.shape[0]:
+            energies(u, v, p, c, e2)
+            out_t[k_save] = t
+            out_u[k_save, :] = u
+            out_v[k_save, :] = v
+            out_e[k_save, 0], out_e[k_save, 1] = e2[0], e2[1]
+            out_e[k_save, 2], out_e[k_save, 3], out_e[k_save, 4] = work[0], work[1], work[2]
+            k_save += 1
+    stats[5] = k_save
