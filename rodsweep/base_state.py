@@ -27,11 +27,14 @@ class BaseStateError(RuntimeError):
     """A static solve or continuation did not converge."""
 
 
-def jacobian(scene: Scene, u: np.ndarray, v=None, acc=None, *, ck=1.0, cv=0.0, ca=0.0):
-    """Residual R (n,) and sparse Jacobian ck dR/du + cv dR/dv + ca dR/dacc (CSR, n x n)."""
+def jacobian(scene: Scene, u: np.ndarray, v=None, acc=None, *, ck=1.0, cv=0.0, ca=0.0, F=None):
+    """Residual R (n,) and sparse Jacobian ck dR/du + cv dR/dv + ca dR/dacc (CSR, n x n).
+    ``F`` overrides the scene's force density (any sign: continuation may step below 0)."""
     n = u.shape[0]
     N = (n - 2) // 5
     p, c = scene.kernel_arrays(N)
+    if F is not None:
+        p[K.P_FS] = scene.sigma * F
     z = np.zeros(n)
     R = np.empty(n)
     B = np.empty((n, K.BW))
@@ -46,8 +49,8 @@ def jacobian(scene: Scene, u: np.ndarray, v=None, acc=None, *, ck=1.0, cv=0.0, c
 
 def force_derivative(scene: Scene, u: np.ndarray) -> np.ndarray:
     """dR/dF at fixed u (the residual is affine in F)."""
-    r1, _ = jacobian(scene.with_(F=1.0), u)
-    r0, _ = jacobian(scene.with_(F=0.0), u)
+    r1, _ = jacobian(scene, u, F=1.0)
+    r0, _ = jacobian(scene, u, F=0.0)
     return r1 - r0
 
 
@@ -59,11 +62,13 @@ def _increment_error(du: np.ndarray, L: float) -> float:
     return float(max(pos, ang))
 
 
-def newton_static(scene: Scene, u0: np.ndarray, *, tol: float = 1e-11, max_it: int = 25):
-    """Static equilibrium of ``scene`` near ``u0``. Returns (u, converged, iterations)."""
+def newton_static(scene: Scene, u0: np.ndarray, *, tol: float = 1e-11, max_it: int = 25,
+                  F: float | None = None):
+    """Static equilibrium of ``scene`` (force density ``F`` if given) near ``u0``.
+    Returns (u, converged, iterations)."""
     u = np.array(u0, dtype=np.float64)
     for it in range(1, max_it + 1):
-        R, J = jacobian(scene, u)
+        R, J = jacobian(scene, u, F=F)
         try:
             du = spla.spsolve(J.tocsc(), -R)
         except RuntimeError:
@@ -216,20 +221,21 @@ def base_state(scene: Scene, n_elements: int, *, side: int = 1) -> Equilibrium:
 class Branch:
     """Static branch under follower load: parameter F (N/m) per point, states ``u`` (one row
     per point), ``folds``: F values where dF/ds changes sign (turning points, located by a
-    quadratic fit through the three points around them), ``complete``: reached ``F_max``."""
+    quadratic fit through the three points around them), ``dF_ds``: the F component of the
+    unit tangent at each point (> 0 before the first fold), ``complete``: reached ``F_max``."""
 
     scene: Scene
     F: np.ndarray
     u: np.ndarray
+    dF_ds: np.ndarray
     folds: list
     complete: bool
     message: str = ""
 
     def first_segment(self) -> int:
         """Index of the last point before the first fold (all points when there is none)."""
-        dF = np.diff(self.F)
-        back = np.nonzero(dF < 0)[0]
-        return int(back[0]) if len(back) else len(self.F) - 1
+        back = np.nonzero(self.dF_ds <= 0)[0]
+        return int(back[0]) - 1 if len(back) else len(self.F) - 1
 
 
 def _weights(scene: Scene, n: int) -> np.ndarray:
@@ -240,7 +246,8 @@ def _weights(scene: Scene, n: int) -> np.ndarray:
 
 
 def static_branch(scene: Scene, u0: np.ndarray, *, F_max: float, F0: float = 0.0,
-                  ds: float | None = None, max_points: int = 400, tol: float = 1e-10) -> Branch:
+                  ds: float | None = None, max_points: int = 400, tol: float = 1e-10,
+                  stop_at_fold: bool = False, max_ds: float = 2.0) -> Branch:
     """Pseudo-arclength continuation of static equilibria in F from (u0, F0) up to F_max.
 
     Arclength metric: positions / L, angles, forces / (EI/L^2) (RMS over unknowns) and
@@ -252,13 +259,15 @@ def static_branch(scene: Scene, u0: np.ndarray, *, F_max: float, F0: float = 0.0
     w = _weights(scene, n)
     wF = 1.0 / Fs
     ds = ds or 0.5
-    u, ok, _ = newton_static(scene.with_(F=F0), u0, tol=tol)
+    u, ok, _ = newton_static(scene, u0, tol=tol, F=F0)
     if not ok:
-        return Branch(scene, np.array([F0]), u[None], [], False, "start point did not converge")
+        return Branch(scene, np.array([F0]), u[None], np.array([1.0]), [], False,
+                      "start point did not converge")
     Fl, Ul = [F0], [u.copy()]
     F = F0
     tau_u, tau_F = np.zeros(n), 1.0 / wF   # initial tangent: increasing F
     tau_u, tau_F = _tangent(scene, u, F, tau_u, tau_F, w, wF)
+    Tl = [tau_F]
     folds = []
     message = ""
     while len(Fl) < max_points:
@@ -277,13 +286,14 @@ def static_branch(scene: Scene, u0: np.ndarray, *, F_max: float, F0: float = 0.0
         u, F, tau_u, tau_F = xu, xF, new_tu, new_tF
         Fl.append(F)
         Ul.append(u.copy())
-        if F >= F_max or F < 0:
+        Tl.append(tau_F)
+        if F >= F_max or F < 0 or (stop_at_fold and folds):
             break
-        ds = min(ds * (1.5 if its <= 3 else 1.0 if its <= 6 else 0.5), 2.0)
+        ds = min(ds * (1.5 if its <= 3 else 1.0 if its <= 6 else 0.5), max_ds)
         if F + ds * tau_F > F_max and tau_F > 0:
             ds = max((F_max - F) / tau_F, 1e-6)
     complete = Fl[-1] >= F_max * (1 - 1e-9)
-    return Branch(scene, np.array(Fl), np.array(Ul), folds, complete, message)
+    return Branch(scene, np.array(Fl), np.array(Ul), np.array(Tl), folds, complete, message)
 
 
 def _fold_location(F_a, F_b, F_c):
@@ -303,7 +313,7 @@ def _bordered(J, RF, tau_u, tau_F, w, wF):
 
 
 def _tangent(scene, u, F, tau_u, tau_F, w, wF):
-    _, J = jacobian(scene.with_(F=F), u)
+    _, J = jacobian(scene, u, F=F)
     RF = force_derivative(scene, u)
     A = _bordered(J, RF, tau_u, tau_F, w, wF)
     rhs = np.zeros(u.shape[0] + 1)
@@ -317,7 +327,7 @@ def _corrector(scene, up, Fp, tau_u, tau_F, w, wF, tol, max_it=12):
     u, F = up.copy(), Fp
     RF = None
     for it in range(1, max_it + 1):
-        R, J = jacobian(scene.with_(F=F), u)
+        R, J = jacobian(scene, u, F=F)
         RF = force_derivative(scene, u)
         g = np.sum((u - up) * tau_u * w**2) + (F - Fp) * tau_F * wF**2
         A = _bordered(J, RF, tau_u, tau_F, w, wF)
@@ -350,5 +360,45 @@ def state_at_force(scene: Scene, base_u: np.ndarray, F: float, *, branch: Branch
     j = int(np.clip(np.searchsorted(Fb, F), 1, len(Fb) - 1))
     t = (F - Fb[j - 1]) / (Fb[j] - Fb[j - 1]) if Fb[j] != Fb[j - 1] else 0.0
     guess = (1 - t) * branch.u[j - 1] + t * branch.u[j]
-    u, ok, _ = newton_static(scene.with_(F=F), guess, tol=tol)
+    u, ok, _ = newton_static(scene, guess, tol=tol, F=F)
     return u if ok else None
+
+
+COLUMNS = (
+    ("E_B", "f8", "J", "bending energy of the base state"),
+    ("P_norm", "f8", "1", "axial end load -R_Lx L^2 / EI (compression > 0)"),
+    ("max_deflection", "f8", "m", "largest |y| of the centerline"),
+    ("R0x", "f8", "N", "force of the support on the rod at s = 0, x"),
+    ("R0y", "f8", "N", "force of the support on the rod at s = 0, y"),
+    ("M0", "f8", "N m", "bending moment EI theta_s at s = 0"),
+    ("RLx", "f8", "N", "force of the support on the rod at s = L, x"),
+    ("RLy", "f8", "N", "force of the support on the rod at s = L, y"),
+    ("ML", "f8", "N m", "bending moment EI theta_s at s = L"),
+    ("fold_F", "f8", "N/m", "first fold of the static branch below the point's F (NaN: none)"),
+)
+
+
+def run_point(point: dict, settings: dict) -> dict:
+    """One row of the ``basestate`` study: the F = 0 base state at the point's slack, continued
+    in F to the point's F when F > 0. Arrays: s, x, y, theta, kappa, tension, shear."""
+    from rodsweep.integrate import solver_from_settings
+    from rodsweep.scene import scene_from_point
+    scene = scene_from_point(point, settings)
+    N = solver_from_settings(settings).n_elements
+    eq = base_state(scene, N)
+    u, fold = eq.u, float("nan")
+    if scene.F > 0:
+        br = static_branch(scene, eq.u, F_max=scene.F)
+        fold = br.folds[0] if br.folds else float("nan")
+        u = state_at_force(scene, eq.u, scene.F, branch=br)
+        if u is None:
+            raise BaseStateError(f"no static state at F = {scene.F:g} N/m: the branch folds at "
+                                 f"F = {fold:.6g} N/m")
+    d = describe(scene, u)
+    row = {k: d[k] for k in ("E_B", "max_deflection", "R0x", "R0y", "M0", "RLx", "RLy", "ML")}
+    row["P_norm"] = -d["RLx"] * scene.rod.L**2 / scene.rod.EI
+    row["fold_F"] = fold
+    h = scene.rod.L / N
+    row["_arrays"] = {"s": np.linspace(0, scene.rod.L, N + 1), "s_mid": (np.arange(N) + 0.5) * h,
+                      **{k: d[k] for k in ("x", "y", "theta", "kappa", "tension", "shear")}}
+    return row

@@ -261,3 +261,48 @@ def warm_up() -> float:
     sc = paper_scene("cantilever", F=0.1, drag="morrison")
     integrate(sc, straight_state(sc, 4), solver=Solver(n_elements=4), t_end=0.02, save_dt=0.01)
     return time.perf_counter() - t0
+
+
+def solver_from_settings(settings: dict) -> Solver:
+    """The :class:`Solver` of a study's ``solver`` section (extra keys such as t_end ignored)."""
+    s = settings.get("solver", {})
+    keys = ("n_elements", "dt", "rho_inf", "newton_tol", "max_newton", "max_halvings")
+    return Solver(**{k: s[k] for k in keys if k in s})
+
+
+COLUMNS = (
+    ("t_end", "f8", "s", "time integrated"),
+    ("steps", "i8", "1", "time steps"),
+    ("newton_iterations", "i8", "1", "Newton iterations in all"),
+    ("retried_steps", "i8", "1", "steps retried with sub-steps"),
+    ("energy_residual", "f8", "J", "E_B + E_K - E(0) - (W_F - D + W_pert) at the end"),
+    ("W_F_end", "f8", "J", "work of the follower force at the end"),
+    ("start", "str", "", "base-under-F | base-at-F0"),
+)
+
+
+def run_point(point: dict, settings: dict) -> dict:
+    """One ``simulate`` run: from the base state under F (or at F = 0 when the static branch
+    has folded) plus the perturbation, to ``solver.t_end``. Arrays t, E_B, E_K, W_F, D, W_pert,
+    x, y, theta, tension, points (see :class:`Trajectory`)."""
+    from rodsweep.base_state import base_state, state_at_force
+    from rodsweep.scene import scene_from_point
+    scene = scene_from_point(point, settings)
+    solver = solver_from_settings(settings)
+    out = settings.get("output", {})
+    eq = base_state(scene, solver.n_elements)
+    u = state_at_force(scene, eq.u, scene.F)
+    start = "base-under-F" if u is not None else "base-at-F0"
+    tr = integrate(scene, rest_state(eq.u if u is None else u), solver=solver,
+                   t_end=float(settings.get("solver", {}).get("t_end", 40.0)),
+                   save_dt=float(out.get("save_dt", 0.05)),
+                   s_points=tuple(out.get("points", (0.25, 0.5, 0.75))))
+    if not tr.ok:
+        raise RuntimeError(tr.message)
+    arrays = {k: getattr(tr, k) for k in ("t", "E_B", "E_K", "W_F", "D", "W_pert", "x", "y",
+                                          "theta", "tension", "points")}
+    return {"t_end": float(tr.t[-1]), "steps": tr.steps, "newton_iterations": tr.newton_iterations,
+            "retried_steps": tr.retried_steps, "energy_residual": float(tr.energy_residual[-1]),
+            "W_F_end": float(tr.W_F[-1]), "start": start, "_arrays": arrays,
+            "_units": {"t": "s", "E_B": "J", "E_K": "J", "W_F": "J", "D": "J", "W_pert": "J",
+                       "x": "m", "y": "m", "theta": "rad", "tension": "N", "points": "m"}}

@@ -232,3 +232,14 @@ def paper_scene(bc: str, *, slack: float = 0.0, F: float = 0.0, direction: str =
     return Scene(rod=rod, end0=End(kind0), endL=End(kindL, x=rod.L * (1.0 - slack)), F=float(F),
                  direction=DIRECTION_ALIASES[direction], drag=drag,
                  perturbation=perturbation or Perturbation())
+
+
+def scene_from_point(point: dict, settings: dict) -> Scene:
+    """The scene of one sweep point (keys bc, direction, slack, drag, F as the study resolves
+    them; None where an axis does not apply) with the study's ``rod`` and ``perturbation``."""
+    rod = Rod(**settings.get("rod", {}))
+    pert = Perturbation(**settings.get("perturbation", {}))
+    return paper_scene(point["bc"], slack=point.get("slack") or 0.0,
+                       F=float(point.get("F") or 0.0),
+                       direction=point.get("direction") or "towards-fixed",
+                       drag=point.get("drag") or "none", rod=rod, perturbation=pert)

@@ -92,64 +92,79 @@ class Onset:
     evaluations: int
 
 
-def _unstable_rate(mu: np.ndarray, scale: float) -> float:
-    """Largest real part among the eigenvalues, ignoring numerical noise of order 1e-9 of the
-    largest physical frequency kept (neutral modes of undamped rods sit on the axis)."""
-    return float(mu[0].real)
-
-
 def onset(scene: Scene, base_u: np.ndarray, *, F_max: float, rtol: float = 1e-5,
-          n_scan: int = 40) -> Onset:
-    """Follow the static branch from the F = 0 state ``base_u`` to ``F_max`` and locate the first
-    loss of stability: the smallest F where the rightmost eigenvalue's real part becomes
-    positive (bracketed on the branch, refined by Brent's method to ``rtol``), or the first
-    fold of the branch if that comes first.
+          n_scan: int = 30) -> Onset:
+    """Follow the static branch from the F = 0 state ``base_u`` towards ``F_max`` and locate the
+    first loss of stability (physics.md section 6):
+
+    * the rightmost eigenvalue's real part turns positive on the branch before it folds: the
+      crossing is bracketed between branch points and refined by Brent's method to ``rtol``;
+      a complex rightmost pair makes it a Hopf point (``omega`` = its imaginary part), a real one
+      a divergence (a branch point of the static problem without a turning point);
+    * otherwise the first turning point of the branch: a fold, located by re-running the
+      continuation through it with steps 30x finer and a quadratic fit of F along arclength.
+
+    Neutral modes of undamped rods sit on the imaginary axis; real parts below 1e-7 / T
+    (T = sqrt(m L^4/EI)) count as zero.
     """
     T = scene.rod.time_scale
     tol_rate = 1e-7 / T
-    branch = static_branch(scene, base_u, F_max=F_max, ds=max(F_max / scene.rod.force_scale / n_scan, 0.05))
-    kseg = branch.first_segment()
+    ds = max(F_max / scene.rod.force_scale / n_scan, 0.05)
+    branch = static_branch(scene, base_u, F_max=F_max, ds=ds, max_ds=ds)
     evals = 0
+    linear_drag = scene.drag == "stokes"
 
     def rate_at(F, guess):
         nonlocal evals
-        u, ok, _ = newton_static(scene.with_(F=F), guess, tol=1e-12)
+        u, ok, _ = newton_static(scene, guess, tol=1e-12, F=F)
         if not ok:
             return None, None
         evals += 1
         sp_ = spectrum(scene.with_(F=F), u)
         return sp_.growth_rate() - tol_rate, sp_
 
-    prev_rate = None
-    linear_drag = scene.drag == "stokes"
-    for k in range(kseg + 1):
-        F = float(branch.F[k])
-        r, spk = rate_at(F, branch.u[k])
-        evals += 0
-        if r is None:
-            continue
-        if r > 0 and k > 0 and prev_rate is not None and prev_rate < 0:
-            Fa, Fb = float(branch.F[k - 1]), F
-            ua, ub = branch.u[k - 1], branch.u[k]
+    def refine(Fa, ua, Fb, ub):
+        def g(Fx):
+            t = (Fx - Fa) / (Fb - Fa)
+            val, _ = rate_at(Fx, (1 - t) * ua + t * ub)
+            return val if val is not None else 1.0
+        Fc = brentq(g, Fa, Fb, xtol=rtol * Fa, rtol=1e-12)
+        t = (Fc - Fa) / (Fb - Fa)
+        _, spc = rate_at(Fc, (1 - t) * ua + t * ub)
+        mu = spc.rightmost if spc is not None else complex(np.nan, np.nan)
+        kind = "hopf" if abs(mu.imag) > 1e-6 / T else "divergence"
+        return Onset(kind, Fc, Fc * (1 - rtol), Fc * (1 + rtol),
+                     abs(mu.imag) if kind == "hopf" else float("nan"), F_max, linear_drag, evals)
 
-            def g(Fx):
-                t = (Fx - Fa) / (Fb - Fa)
-                val, _ = rate_at(Fx, (1 - t) * ua + t * ub)
-                return val if val is not None else 1.0
-            Fc = brentq(g, Fa, Fb, xtol=rtol * Fa, rtol=1e-12)
-            t = (Fc - Fa) / (Fb - Fa)
-            _, spc = rate_at(Fc * (1 + rtol), (1 - t) * ua + t * ub)
-            mu = spc.rightmost if spc is not None else complex(np.nan)
-            kind = "hopf" if abs(mu.imag) > 1e-6 / T else "divergence"
-            return Onset(kind, Fc, Fc * (1 - rtol), Fc * (1 + rtol), abs(mu.imag), F_max,
+    def first_crossing(br):
+        """(k, rate) of the first pre-fold branch point with a positive rate, or (None, ...)."""
+        prev = None
+        for k in range(br.first_segment() + 1):
+            r, _ = rate_at(float(br.F[k]), br.u[k])
+            if r is None:
+                continue
+            if r > 0:
+                return k, prev
+            prev = k
+        return None, prev
+
+    k, prev = first_crossing(branch)
+    if k is not None:
+        if prev is None:
+            return Onset("unstable-at-zero", float(branch.F[k]), 0.0, 0.0, float("nan"), F_max,
                          linear_drag, evals)
-        if r > 0 and k == 0:
-            return Onset("unstable-at-zero", 0.0, 0.0, 0.0, float("nan"), F_max, linear_drag, evals)
-        prev_rate = r
-    if branch.folds:
-        Ff = branch.folds[0]
-        return Onset("fold", Ff, Ff * (1 - rtol), Ff * (1 + rtol), float("nan"), F_max,
+        return refine(float(branch.F[prev]), branch.u[prev], float(branch.F[k]), branch.u[k])
+    if not branch.folds:
+        searched = float(branch.F[-1]) if not branch.complete else F_max
+        return Onset("none", float("nan"), searched, float("nan"), float("nan"), searched,
                      linear_drag, evals)
-    searched = float(branch.F[kseg]) if not branch.complete else F_max
-    return Onset("none", float("nan"), searched, float("nan"), float("nan"), searched,
-                 linear_drag, evals)
+    # a fold: restart just before it with fine steps and fit the turning point
+    k0 = max(branch.first_segment() - 1, 0)
+    fine = static_branch(scene, branch.u[k0], F0=float(branch.F[k0]), F_max=F_max * 10,
+                         ds=ds / 30, max_ds=ds / 30, stop_at_fold=True, max_points=200)
+    kf, prevf = first_crossing(fine)
+    if kf is not None and prevf is not None:
+        return refine(float(fine.F[prevf]), fine.u[prevf], float(fine.F[kf]), fine.u[kf])
+    Ff = fine.folds[0] if fine.folds else branch.folds[0]
+    dF = np.abs(np.diff(fine.F)).max() if len(fine.F) > 1 else Ff * rtol
+    return Onset("fold", Ff, Ff - dF, Ff + dF, float("nan"), F_max, linear_drag, evals)

@@ -1,0 +1,5 @@
+"""``python -m rodsweep``: the same command line as the ``rodsweep`` entry point."""
+
+from rodsweep.cli import app
+
+app(prog_name="rodsweep")

@@ -1,0 +1,279 @@
+"""Critical follower force F_cr: bisection over time integrations (the paper's method),
+cross-checked by linear stability (:mod:`rodsweep.stability`), and the downward sweep that finds
+where flapping stops (F_off, hysteresis).
+
+Classification of one run (:func:`classify`). The run starts from the static state under F when
+it exists (else from the F = 0 base state: the static branch has folded), is kicked by the
+scene's perturbation pulse, and is integrated in chunks of ``t_end`` up to ``t_max``. The
+signal is the transverse displacement a(t) of the material point s = 0.75 L from its start.
+
+* small motion (max |a| over the last quarter < 0.02 L): the envelope growth rate sigma of a is
+  fitted (:func:`rodsweep.observables.growth_rate`); *flapping* when sigma - 3 stderr > sigma_tol,
+  *stable* when sigma + 3 stderr < sigma_tol, else the run is extended; at ``t_max`` a rate
+  still below sigma_tol is *stable* (no growth detected), anything else *undecided*;
+* a run whose Newton iteration fails after the motion has grown beyond 0.02 L is *flapping*
+  (unbounded growth, e.g. without drag); one that fails earlier is *failed* (undecided);
+* large motion: *flapping* when the rod keeps moving (the peak speed over the last window is at
+  least half that of the window before and above 1e-6 L/T), *stable* when it has come to rest
+  (on another static state), else extended, and *undecided* at ``t_max``.
+
+sigma_tol = 0.002 / T with T = sqrt(m L^4 / EI) (4e-4 1/s for Table 1).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rodsweep import observables as obs
+from rodsweep.base_state import base_state, state_at_force, static_branch
+from rodsweep.integrate import Solver, integrate, rest_state, solver_from_settings
+from rodsweep.scene import Scene, scene_from_point
+from rodsweep.stability import onset as linear_onset
+
+A_BIG = 0.02
+SIGNAL_S = 0.75
+
+COLUMNS = (
+    ("F_cr", "f8", "N/m", "critical follower force density"),
+    ("F_cr_lo", "f8", "N/m", "final bracket, lower end (stable)"),
+    ("F_cr_hi", "f8", "N/m", "final bracket, upper end (flapping / unstable)"),
+    ("F_cr_norm", "f8", "1", "F_cr L^3 / EI"),
+    ("onset", "str", "", "hopf | fold | divergence | none | undecided"),
+    ("omega_onset", "f8", "rad/s", "angular frequency at onset (Hopf)"),
+    ("Omega_onset", "f8", "1", "omega_onset sqrt(m L^4 / EI)"),
+    ("F_searched", "f8", "N/m", "largest force searched"),
+    ("F_off", "f8", "N/m", "lowest force at which flapping persisted on the way down"),
+    ("F_off_lo", "f8", "N/m", "first force on the way down where flapping stopped"),
+    ("n_runs", "i8", "1", "time integrations (bisection) or eigen-solves (linear)"),
+    ("linear_drag", "i8", "1", "1 if the linearization contains drag"),
+    ("E_B0", "f8", "J", "bending energy of the F = 0 base state"),
+    ("evidence", "str", "", "JSON list of the runs: F, verdict, growth rate, amplitude, time"),
+)
+
+
+@dataclass
+class RunEvidence:
+    """What one classification run found."""
+
+    F: float
+    verdict: str                 # stable | flapping | undecided | failed
+    growth_rate: float = float("nan")   # 1/s (small-motion runs)
+    late_amplitude: float = float("nan")  # max |a| / L over the last window
+    t_integrated: float = 0.0
+    start: str = "base-under-F"
+    omega: float = float("nan")  # rad/s of the oscillation, when measurable
+    final: object = field(default=None, repr=False)
+
+    def as_dict(self) -> dict:
+        return {"F": round(self.F, 9), "verdict": self.verdict,
+                "rate": None if math.isnan(self.growth_rate) else round(self.growth_rate, 9),
+                "amp": None if math.isnan(self.late_amplitude) else float(f"{self.late_amplitude:.4g}"),
+                "t": round(self.t_integrated, 6), "start": self.start}
+
+
+def _point_index(N: int) -> int:
+    return int(round(SIGNAL_S * N))
+
+
+def classify(scene: Scene, u_start: np.ndarray, *, solver: Solver, t_end: float, t_max: float,
+             save_dt: float = 0.05, start: str = "base-under-F", state=None) -> RunEvidence:
+    """Integrate and classify one run at ``scene.F`` (see the module docstring).
+    ``state`` continues an earlier run (the downward sweep) instead of starting at rest."""
+    T = scene.rod.time_scale
+    L = scene.rod.L
+    sig_tol = 0.002 / T
+    v_floor = 1e-6 * L / T
+    N = solver.n_elements
+    j = _point_index(N)
+    st = state if state is not None else rest_state(u_start)
+    y_ref = st.u[5 * j + 1]
+    ts, ys, vs = [], [], []
+    t_goal = st.t + t_end
+    first = True
+    while True:
+        tr = integrate(scene, st, solver=solver, t_end=t_goal, save_dt=save_dt, s_points=(SIGNAL_S,))
+        sl = slice(0 if first else 1, None)
+        ts.append(tr.t[sl])
+        ys.append(tr.y[sl, j] - y_ref)
+        vs.append(np.sqrt(np.maximum(2 * tr.E_K[sl] / (scene.rod.m * L), 0.0)))
+        first = False
+        st = tr.final
+        t_run = st.t - (ts[0][0])
+        t = np.concatenate(ts)
+        a = np.concatenate(ys)
+        if not tr.ok:
+            # a motion that grew large and then broke the step is unbounded flapping (no drag)
+            grown = len(a) > 0 and np.abs(a).max() / L > A_BIG
+            return RunEvidence(scene.F, "flapping" if grown else "failed", t_integrated=t_run,
+                               late_amplitude=float(np.abs(a).max() / L) if len(a) else np.nan,
+                               start=start + (" (run ended: Newton failed)" if grown else ""),
+                               final=None if grown else st)
+        v = np.concatenate(vs)
+        W = max(0.25 * (t[-1] - t[0]), 10.0)
+        late = t >= t[-1] - W
+        prev = (t >= t[-1] - 2 * W) & ~late
+        amp = float(np.abs(a[late]).max() / L)
+        ev = RunEvidence(scene.F, "undecided", late_amplitude=amp, t_integrated=t_run,
+                         start=start, final=st)
+        at_max = t_run >= t_max - 1e-9
+        if amp > A_BIG or np.abs(a).max() / L > 5 * A_BIG:
+            v_late = float(v[late].max())
+            v_prev = float(v[prev].max()) if prev.any() else np.inf
+            if v_late < v_floor:
+                ev.verdict = "stable"
+            elif v_late >= 0.5 * v_prev and prev.any():
+                ev.verdict = "flapping"
+                ev.omega = _omega(t[late], a[late])
+            elif at_max:
+                ev.verdict = "undecided"
+        else:
+            keep = t >= t[0] + scene.perturbation.duration + 1.0
+            if keep.sum() > 20 and np.abs(a[keep]).max() > 0:
+                g = obs.growth_rate(t[keep], a[keep])
+                ev.growth_rate = g.rate
+                err = 3 * g.rate_stderr if math.isfinite(g.rate_stderr) else np.inf
+                if g.rate - err > sig_tol:
+                    ev.verdict = "flapping"
+                    ev.omega = _omega(t[keep], a[keep] * np.exp(-g.rate * (t[keep] - t[-1])))
+                elif g.rate + err < sig_tol:
+                    ev.verdict = "stable"
+                elif at_max:
+                    ev.verdict = "stable" if g.rate < sig_tol else "undecided"
+            else:
+                ev.verdict = "stable"   # the perturbation left no trace at all
+        if ev.verdict != "undecided" or at_max:
+            return ev
+        t_goal = min(st.t + max(t_run, t_end), ts[0][0] + t_max)
+
+
+def _omega(t, y) -> float:
+    fe = obs.frequency_fft(t, y, min_cycles=2.0)
+    return float(fe.omega) if math.isfinite(fe.omega) else float("nan")
+
+
+@dataclass
+class Threshold:
+    """Result of :func:`bisect_threshold` (forces in N/m)."""
+
+    F_cr: float
+    F_lo: float
+    F_hi: float
+    onset: str
+    omega: float
+    F_searched: float
+    runs: list
+    status: str
+    F_off: float = float("nan")
+    F_off_lo: float = float("nan")
+
+
+def bisect_threshold(scene: Scene, base_u: np.ndarray, *, solver: Solver, bracket=(0.5, 40.0),
+                     rtol: float = 0.005, F_max: float = 100.0, t_end: float = 40.0,
+                     t_max: float = 400.0, save_dt: float = 0.05,
+                     downward: bool = False) -> Threshold:
+    """F_cr by bisection on F over classified time integrations, expanding ``bracket`` when it
+    does not straddle the threshold (down by halves to bracket[0]/64, up by doubling to F_max).
+    An undecided run stops the bisection with status "undecided" and the bracket so far."""
+    branch = static_branch(scene, base_u, F_max=F_max)
+    runs: list[RunEvidence] = []
+
+    def run(F):
+        u = state_at_force(scene, base_u, F, branch=branch)
+        sc = scene.with_(F=F)
+        ev = classify(sc, u if u is not None else base_u, solver=solver, t_end=t_end,
+                      t_max=t_max, save_dt=save_dt,
+                      start="base-under-F" if u is not None else "base-at-F0")
+        runs.append(ev)
+        return ev
+
+    lo, hi = float(bracket[0]), float(min(bracket[1], F_max))
+    ev_lo, ev_hi = run(lo), None
+    while ev_lo.verdict == "flapping" and lo > bracket[0] / 64:
+        hi, ev_hi = lo, ev_lo
+        lo /= 2
+        ev_lo = run(lo)
+    if ev_lo.verdict == "flapping":
+        return Threshold(float("nan"), 0.0, lo, "undecided", float("nan"), F_max, runs,
+                         "flapping already at the smallest force tried")
+    if ev_hi is None:
+        ev_hi = run(hi)
+    while ev_hi.verdict == "stable" and hi < F_max:
+        lo, ev_lo = hi, ev_hi
+        hi = min(2 * hi, F_max)
+        ev_hi = run(hi)
+    if ev_hi.verdict == "stable":
+        return Threshold(float("nan"), hi, float("nan"), "none", float("nan"), F_max, runs, "ok")
+    status = "ok"
+    if ev_hi.verdict != "flapping" or ev_lo.verdict != "stable":
+        status = "undecided"
+    while status == "ok" and hi - lo > rtol * hi:
+        mid = 0.5 * (lo + hi)
+        ev = run(mid)
+        if ev.verdict == "flapping":
+            hi, ev_hi = mid, ev
+        elif ev.verdict == "stable":
+            lo, ev_lo = mid, ev
+        else:
+            status = "undecided"
+    kind = "undecided" if status != "ok" else (
+        "fold" if ev_hi.start == "base-at-F0" and ev_lo.start == "base-under-F" else "hopf")
+    th = Threshold(0.5 * (lo + hi), lo, hi, kind, ev_hi.omega if kind == "hopf" else float("nan"),
+                   F_max, runs, status)
+    if downward and ev_hi.verdict == "flapping":
+        th.F_off, th.F_off_lo = _downward(scene, ev_hi, solver=solver, t_end=t_end,
+                                          t_max=t_max, save_dt=save_dt, runs=runs)
+    return th
+
+
+def _downward(scene, ev_hi, *, solver, t_end, t_max, save_dt, runs, factor=0.97, max_stages=40):
+    """Lower F in steps of ``factor`` from a flapping run, each stage continuing from the last
+    stage's final state; returns (lowest F still flapping, first F where it stopped)."""
+    F, st = ev_hi.F, ev_hi.final
+    last_flapping = F
+    for _ in range(max_stages):
+        F *= factor
+        ev = classify(scene.with_(F=F, perturbation=type(scene.perturbation)(0.0, 0.5)), None,
+                      solver=solver, t_end=t_end, t_max=max(t_end, t_max / 4), save_dt=save_dt,
+                      start="downward", state=st.copy())
+        runs.append(ev)
+        if ev.verdict != "flapping":
+            return last_flapping, F
+        last_flapping, st = F, ev.final
+    return last_flapping, float("nan")
+
+
+def run_point(point: dict, settings: dict) -> dict:
+    """One row of the ``critical`` study (see COLUMNS)."""
+    import json
+    scene = scene_from_point({**point, "F": 0.0}, settings)
+    solver = solver_from_settings(settings)
+    force, sv = settings.get("force", {}), settings.get("solver", {})
+    eq = base_state(scene, solver.n_elements)
+    Fs, T = scene.rod.force_scale, scene.rod.time_scale
+    F_max = float(force.get("F_max", 100.0))
+    row = {"E_B0": eq.summary()["E_B"], "F_searched": F_max,
+           "linear_drag": int(scene.drag == "stokes")}
+    if point.get("method", "linear") == "linear":
+        on = linear_onset(scene, eq.u, F_max=F_max)
+        row.update(F_cr=on.F, F_cr_lo=on.F_lo, F_cr_hi=on.F_hi, onset=on.kind,
+                   omega_onset=on.omega, n_runs=on.evaluations, F_searched=on.F_searched)
+        if scene.drag == "morrison":
+            row["_log"] = "morrison drag has no linear part about rest: the linearization is undamped"
+    else:
+        th = bisect_threshold(scene, eq.u, solver=solver, bracket=tuple(force.get("bracket", (0.5, 40.0))),
+                              rtol=float(force.get("rtol", 0.005)), F_max=F_max,
+                              t_end=float(sv.get("t_end", 40.0)), t_max=float(sv.get("t_max", 400.0)),
+                              save_dt=float(settings.get("output", {}).get("save_dt", 0.05)),
+                              downward=bool(force.get("downward", False)))
+        row.update(F_cr=th.F_cr, F_cr_lo=th.F_lo, F_cr_hi=th.F_hi, onset=th.onset,
+                   omega_onset=th.omega, n_runs=len(th.runs), F_off=th.F_off, F_off_lo=th.F_off_lo,
+                   evidence=json.dumps([r.as_dict() for r in th.runs]))
+        if th.status != "ok":
+            row["_log"] = f"bisection: {th.status}"
+    row["F_cr_norm"] = row["F_cr"] / Fs
+    row["Omega_onset"] = row["omega_onset"] * T
+    return row

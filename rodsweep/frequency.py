@@ -1,0 +1,146 @@
+"""Flapping frequency of a steady limit cycle, and the energy budget over it.
+
+:func:`measure` starts from the base state under F (or the F = 0 base state where the branch
+has folded), kicks it with the scene's perturbation, integrates ``t_end``, and looks for a
+steady oscillation of the transverse position y of the material point s = 0.75 L (not a
+symmetry point of any scene): :func:`rodsweep.observables.steady_state_start` (per-cycle
+amplitude and period within 1% over the last 4 cycles). Until the signal is steady the run is
+extended by ``t_end`` at a time up to ``t_max``. The frequency is then measured by
+:func:`rodsweep.observables.frequency_fft` over the steady part (at most the last ``window``
+seconds; the paper used 40 s), cross-checked by the mean zero-crossing period, and the
+cycle-averaged follower power and drag dissipation are compared over whole cycles.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from rodsweep import observables as obs
+from rodsweep.base_state import base_state, state_at_force, static_branch
+from rodsweep.integrate import Solver, integrate, rest_state, solver_from_settings
+from rodsweep.scene import Scene, scene_from_point
+
+SIGNAL_S = 0.75
+
+COLUMNS = (
+    ("frequency_hz", "f8", "Hz", "flapping frequency (FFT)"),
+    ("omega", "f8", "rad/s", "flapping angular frequency"),
+    ("Omega", "f8", "1", "omega sqrt(m L^4 / EI)"),
+    ("period_zc", "f8", "s", "mean period from upward mean crossings"),
+    ("amplitude", "f8", "m", "half the transverse range of the point s = 0.75 L"),
+    ("cycles", "f8", "1", "periods in the analysed window"),
+    ("quality", "str", "", "periodic | not-oscillating | not-periodic | too-few-cycles | transient | not-steady"),
+    ("spread", "f8", "1", "spectral power outside the harmonic lines"),
+    ("t_steady", "f8", "s", "time from which the oscillation is steady"),
+    ("t_total", "f8", "s", "time integrated"),
+    ("P_follower", "f8", "W", "cycle-averaged power of the follower force"),
+    ("P_drag", "f8", "W", "cycle-averaged drag dissipation"),
+    ("power_balance", "f8", "1", "(P_follower - P_drag) / P_follower over whole cycles"),
+    ("start", "str", "", "base-under-F | base-at-F0"),
+)
+
+
+@dataclass
+class FrequencyResult:
+    """A measured limit cycle (SI units); ``trajectory`` holds the whole run."""
+
+    estimate: obs.FrequencyEstimate
+    quality: str
+    period_zc: float
+    t_steady: float
+    P_follower: float
+    P_drag: float
+    trajectory: object
+    start: str
+
+    @property
+    def power_balance(self) -> float:
+        return (self.P_follower - self.P_drag) / self.P_follower if self.P_follower else float("nan")
+
+
+def _concat(trs):
+    keys = ("t", "y", "x", "E_B", "E_K", "W_F", "D", "W_pert", "points", "theta", "tension")
+    out = {}
+    for k in keys:
+        parts = [getattr(tr, k) if i == 0 else getattr(tr, k)[1:] for i, tr in enumerate(trs)]
+        out[k] = np.concatenate(parts)
+    return out
+
+
+def measure(scene: Scene, base_u: np.ndarray, *, solver: Solver, t_end: float = 40.0,
+            t_max: float = 400.0, window: float = 40.0, save_dt: float = 0.05,
+            s_points=(0.25, 0.5, 0.75)) -> FrequencyResult:
+    """Integrate to a steady limit cycle and measure it (see the module docstring)."""
+    branch = static_branch(scene, base_u, F_max=scene.F)
+    u = state_at_force(scene, base_u, scene.F, branch=branch)
+    start = "base-under-F" if u is not None else "base-at-F0"
+    st = rest_state(u if u is not None else base_u)
+    trs = []
+    N = solver.n_elements
+    j = int(round(SIGNAL_S * N))
+    init = True
+    while True:
+        tr = integrate(scene, st, solver=solver, t_end=st.t + t_end, save_dt=save_dt,
+                       s_points=s_points, init=init)
+        init = False
+        trs.append(tr)
+        st = tr.final
+        if not tr.ok:
+            raise RuntimeError(tr.message)
+        data = _concat(trs)
+        t, y = data["t"], data["y"][:, j]
+        ss = obs.steady_state_start(t, y)
+        if ss.settled and (t[-1] - ss.t_start) >= min(window, 0.5 * (t[-1] - t[0])) or st.t >= t_max:
+            break
+    t0 = ss.t_start if ss.settled else t[-1] - min(window, 0.5 * (t[-1] - t[0]))
+    t0 = max(t0, t[-1] - window)
+    sel = t >= t0
+    est = obs.frequency_fft(t[sel], y[sel])
+    quality = est.quality if ss.settled else ("not-steady" if est.quality == "periodic" else est.quality)
+    zc = obs.zero_crossing_period(t[sel], y[sel])
+    P_F = P_D = float("nan")
+    if quality == "periodic" and zc.n_periods >= 1:
+        # whole cycles between the first and last upward crossings of the window mean
+        tc = _crossings(t[sel], y[sel])
+        a, b = tc[0], tc[-1]
+        P_F = (np.interp(b, t, data["W_F"]) - np.interp(a, t, data["W_F"])) / (b - a)
+        P_D = (np.interp(b, t, data["D"]) - np.interp(a, t, data["D"])) / (b - a)
+    return FrequencyResult(est, quality, zc.mean_period, ss.t_start if ss.settled else float("nan"),
+                           float(P_F), float(P_D), data, start)
+
+
+def _crossings(t, y):
+    d = y - y.mean()
+    k = np.nonzero((d[:-1] < 0) & (d[1:] >= 0))[0]
+    return t[k] - d[k] * (t[k + 1] - t[k]) / (d[k + 1] - d[k])
+
+
+def run_point(point: dict, settings: dict) -> dict:
+    """One row of the ``frequency`` study (see COLUMNS)."""
+    scene = scene_from_point(point, settings)
+    solver = solver_from_settings(settings)
+    sv, out = settings.get("solver", {}), settings.get("output", {})
+    eq = base_state(scene, solver.n_elements)
+    res = measure(scene, eq.u, solver=solver, t_end=float(sv.get("t_end", 40.0)),
+                  t_max=float(sv.get("t_max", 400.0)), save_dt=float(out.get("save_dt", 0.05)),
+                  s_points=tuple(out.get("points", (0.25, 0.5, 0.75))))
+    e = res.estimate
+    t = res.trajectory["t"]
+    row = {"frequency_hz": e.freq_hz if res.quality == "periodic" else float("nan"),
+           "omega": e.omega if res.quality == "periodic" else float("nan"),
+           "period_zc": res.period_zc, "amplitude": e.amplitude, "cycles": e.cycles,
+           "quality": res.quality, "spread": e.spread, "t_steady": res.t_steady,
+           "t_total": float(t[-1] - t[0]), "P_follower": res.P_follower, "P_drag": res.P_drag,
+           "power_balance": res.power_balance, "start": res.start}
+    row["Omega"] = row["omega"] * scene.rod.time_scale
+    if out.get("traces", False):
+        d = res.trajectory
+        step = max(1, len(t) // 4000)
+        row["_arrays"] = {k: d[k][::step] for k in ("t", "E_B", "E_K", "W_F", "D")}
+        row["_arrays"]["y_signal"] = d["y"][::step, int(round(SIGNAL_S * solver.n_elements))]
+    if res.quality != "periodic":
+        row["_log"] = f"F = {scene.F:g} N/m: {res.quality}"
+    return row

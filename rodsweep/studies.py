@@ -1,0 +1,156 @@
+"""Study registry: study name -> :class:`StudySpec`.
+
+A study is a point function plus the list of sweep axes that define one of its points. The point
+functions and their result columns live in the physics modules and are imported lazily, by
+dotted path, so that ``rodsweep --help`` and config validation never import numba.
+
+Contract for a point function (``run_point(point, settings) -> dict``):
+
+* ``point``: a dict whose keys are exactly ``spec.point_axes``, canonical values after alias
+  resolution and collapse (``bc`` in cantilever | FF | PF; ``direction`` towards-fixed |
+  away-from-fixed or ``None`` for FF; ``slack`` float or ``None`` for the cantilever; ``drag``
+  none | stokes | morrison; ``F`` float N/m; ``method`` linear | bisection);
+* ``settings``: a JSON-able dict with the resolved sections ``rod``, ``force``, ``solver``,
+  ``perturbation``, ``output`` (see ``configs/schema.md``);
+* returns a dict ``{column name: float | int | str}`` covering (a subset of) the module's
+  ``COLUMNS``; missing columns stay NaN / -1 / ""; an unknown key fails the point. The optional
+  key ``"_arrays"`` maps names to numpy arrays stored per point (``store.write_arrays``);
+* may raise any ``Exception``: the sweep records the point as failed with the message.
+
+``COLUMNS`` is a tuple of ``(name, kind, units, long_name)`` with kind in f8 | i8 | str.
+
+Extra studies (used by the test suite's toy study) come from modules named in the environment
+variable ``RODSWEEP_STUDY_PLUGINS`` (comma separated); each is imported on first registry access
+and calls :func:`register`.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+from dataclasses import dataclass
+
+KINDS = ("f8", "i8", "str")
+CATEGORICAL_AXES = ("bc", "direction", "drag", "method")
+NUMERIC_AXES = ("slack", "F")
+
+
+@dataclass(frozen=True)
+class Column:
+    """One column of a results table: dtype kind (f8 | i8 | str), units (SI, "1" = dimensionless)."""
+
+    name: str
+    kind: str
+    units: str = ""
+    long_name: str = ""
+
+    def __post_init__(self):
+        if self.kind not in KINDS:
+            raise ValueError(f"column {self.name!r}: kind must be one of {KINDS} (got {self.kind!r})")
+
+
+#: point-axis columns the sweep adds in front of the study's own columns
+AXIS_COLUMNS = {
+    "bc": Column("bc", "str", "", "end conditions (cantilever | FF | PF)"),
+    "direction": Column("direction", "str", "", "follower force direction ('' when collapsed)"),
+    "slack": Column("slack", "f8", "1", "slack 1 - L_ee/L (NaN for the cantilever)"),
+    "drag": Column("drag", "str", "", "drag law"),
+    "F": Column("F", "f8", "N/m", "follower force per length"),
+    "method": Column("method", "str", "", "critical-force method"),
+}
+#: bookkeeping columns: run_id first, then the axes, the study columns, then these
+STATUS_COLUMNS = (
+    Column("status", "str", "", "pending | done | failed | interrupted"),
+    Column("message", "str", "", "error message of a failed point"),
+    Column("wall_s", "f8", "s", "wall-clock time of the point"),
+)
+RUN_ID_COLUMN = Column("run_id", "str", "", "hash of the point and the settings")
+
+
+def resolve(dotted: str):
+    """Import ``"package.module:attribute"`` and return the attribute."""
+    module, _, attr = dotted.partition(":")
+    if not attr:
+        raise ValueError(f"dotted path must look like 'module:attribute' (got {dotted!r})")
+    return getattr(importlib.import_module(module), attr)
+
+
+@dataclass(frozen=True)
+class StudySpec:
+    """How to run one study.
+
+    ``run_point``, ``warm_up`` and ``columns_from`` are dotted paths ``"module:attr"``;
+    ``axis_defaults`` holds the study-specific defaults of sweep axes as ``(axis, value)`` pairs.
+    """
+
+    name: str
+    point_axes: tuple[str, ...]
+    run_point: str
+    columns_from: str
+    warm_up: str = "rodsweep.integrate:warm_up"
+    axis_defaults: tuple[tuple[str, object], ...] = ()
+
+    def __post_init__(self):
+        unknown = set(self.point_axes) - set(AXIS_COLUMNS)
+        if unknown:
+            raise ValueError(f"study {self.name!r}: unknown point axes {sorted(unknown)}")
+
+    def columns(self) -> tuple[Column, ...]:
+        """The study's own result columns (imports the physics module)."""
+        return tuple(Column(*c) for c in resolve(self.columns_from))
+
+    def table_columns(self) -> tuple[Column, ...]:
+        """All columns of the results table: run_id, axes, study columns, status columns."""
+        axes = tuple(AXIS_COLUMNS[a] for a in self.point_axes)
+        cols = (RUN_ID_COLUMN, *axes, *self.columns(), *STATUS_COLUMNS)
+        names = [c.name for c in cols]
+        dup = sorted({n for n in names if names.count(n) > 1})
+        if dup:
+            raise ValueError(f"study {self.name!r}: duplicate column names {dup}")
+        return cols
+
+
+_AXES5 = ("bc", "direction", "slack", "drag", "F")
+_REGISTRY: dict[str, StudySpec] = {}
+_plugins_loaded = False
+
+
+def register(spec: StudySpec) -> StudySpec:
+    """Add (or replace) a study in the registry."""
+    _REGISTRY[spec.name] = spec
+    return spec
+
+
+def _load_plugins() -> None:
+    global _plugins_loaded
+    if _plugins_loaded:
+        return
+    _plugins_loaded = True
+    for name in filter(None, (m.strip() for m in os.environ.get("RODSWEEP_STUDY_PLUGINS", "").split(","))):
+        importlib.import_module(name)
+
+
+def names() -> tuple[str, ...]:
+    """Registered study names, built-ins first."""
+    _load_plugins()
+    return tuple(_REGISTRY)
+
+
+def get(name: str) -> StudySpec:
+    """The spec of a registered study; KeyError with the allowed names otherwise."""
+    _load_plugins()
+    try:
+        return _REGISTRY[name]
+    except KeyError:
+        raise KeyError(f"unknown study {name!r}; allowed: {', '.join(_REGISTRY)}") from None
+
+
+register(StudySpec("critical", ("bc", "direction", "slack", "drag", "method"),
+                   "rodsweep.critical:run_point", "rodsweep.critical:COLUMNS"))
+register(StudySpec("frequency", _AXES5, "rodsweep.frequency:run_point",
+                   "rodsweep.frequency:COLUMNS", axis_defaults=(("F", 20.0),)))
+register(StudySpec("basestate", ("bc", "slack", "direction", "drag", "F"),
+                   "rodsweep.base_state:run_point", "rodsweep.base_state:COLUMNS",
+                   axis_defaults=(("F", 0.0),)))
+register(StudySpec("simulate", _AXES5, "rodsweep.integrate:run_point",
+                   "rodsweep.integrate:COLUMNS", axis_defaults=(("F", 20.0),)))

@@ -1,0 +1,12 @@
+"""Make the infrastructure tests' toy study (tests/_toy_study.py) available to the registry,
+to loky workers and to subprocesses, through RODSWEEP_STUDY_PLUGINS and PYTHONPATH."""
+
+import os
+import sys
+from pathlib import Path
+
+TESTS = str(Path(__file__).resolve().parent)
+os.environ["RODSWEEP_STUDY_PLUGINS"] = "_toy_study"
+os.environ["PYTHONPATH"] = os.pathsep.join(filter(None, [TESTS, os.environ.get("PYTHONPATH")]))
+if TESTS not in sys.path:
+    sys.path.insert(0, TESTS)

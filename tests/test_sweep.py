@@ -1,0 +1,126 @@
+"""Sweeps of the toy study (tests/_toy_study.py, infrastructure only): results independent of
+jobs and backend, failures recorded, interruption, resume after SIGKILL."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+import _toy_study
+from rodsweep import store, sweep
+from rodsweep.cli import app
+from rodsweep.config import parse_study
+
+TOY = ("study: toy\nsweep:\n  bc: [FF, cantilever, PF]\n  slack: [0.1, 0.2]\n  F: [1, 13, 2.5]\n"
+       "  direction: [towards-fixed, away-from-fixed]\n")
+runner = CliRunner()
+
+
+def _table(path):
+    table, _ = store.read_table(path, "toy")
+    table.pop("wall_s")
+    return table
+
+
+def _assert_same(a, b):
+    assert list(a) == list(b)
+    for name in a:
+        if a[name].dtype == object:
+            assert list(a[name]) == list(b[name]), name
+        else:
+            np.testing.assert_array_equal(a[name], b[name], err_msg=name)
+
+
+def _run(tmp_path, name, *options):
+    cfg = tmp_path / "toy.yaml"
+    cfg.write_text(TOY)
+    out = tmp_path / f"{name}.h5"
+    result = runner.invoke(app, ["run", str(cfg), "-o", str(out), *options])
+    return result, out
+
+
+def test_jobs_do_not_change_results_and_failures_give_exit_3(tmp_path):
+    _toy_study.WARMED.clear()
+    one, p1 = _run(tmp_path, "one", "-j", "1")
+    two, p2 = _run(tmp_path, "two", "-j", "2")
+    assert one.exit_code == two.exit_code == 3, one.output
+    assert os.getpid() in _toy_study.WARMED          # warm-up ran in the parent
+    assert "16/24 done, 8 failed" in two.stdout
+    _assert_same(_table(p1), _table(p2))
+    table = _table(p2)
+    assert sorted(set(table["status"])) == ["done", "failed"]
+    assert all(m.startswith("ValueError: unlucky") for m in table["message"][table["F"] == 13.0])
+    assert set(table["status"][table["F"] != 13.0]) == {"done"}
+    assert "failed: " in two.stderr                   # per-point message above the progress bar
+
+
+def test_quiet_prints_nothing_on_stderr(tmp_path):
+    result, _ = _run(tmp_path, "quiet", "--backend", "sequential", "--quiet")
+    assert result.exit_code == 3 and result.stderr == ""
+
+
+def test_all_done_gives_exit_0(tmp_path):
+    cfg = tmp_path / "ok.yaml"
+    cfg.write_text("study: toy\nsweep: {F: [1, 2]}\n")
+    result = runner.invoke(app, ["run", str(cfg), "-o", str(tmp_path / "ok.h5"), "-j", "1"])
+    assert result.exit_code == 0 and "2/2 done, 0 failed" in result.stdout
+
+
+def test_dask_cluster_matches_loky(tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    loky, p_loky = _run(tmp_path, "loky", "-j", "2")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster:
+        dask, p_dask = _run(tmp_path, "dask", "--backend", "dask", "--scheduler",
+                            cluster.scheduler_address)
+    assert dask.exit_code == loky.exit_code == 3, dask.output
+    _assert_same(_table(p_loky), _table(p_dask))
+
+
+def test_interrupt_marks_remaining_points(tmp_path):
+    study = parse_study("study: toy_interrupt\nsweep: {F: [1, 2, 3]}\n", "int.yaml")
+    summary = sweep.run_study(study, out=tmp_path / "int.h5", backend="sequential", quiet=True)
+    assert summary.exit_code == 130 and summary.n_interrupted == 3
+    table, _ = store.read_table(tmp_path / "int.h5")
+    assert list(table["status"]) == ["interrupted"] * 3
+
+
+def test_bad_options_exit_2(tmp_path):
+    assert _run(tmp_path, "a", "-j", "0")[0].exit_code == 2
+    result, _ = _run(tmp_path, "b", "--scheduler", "tcp://nowhere:1")
+    assert result.exit_code == 2 and "--scheduler needs --backend dask" in result.stderr
+
+
+def _sweep_cmd(cfg, out, *extra):
+    return [sys.executable, "-m", "rodsweep", "run", str(cfg), "-o", str(out), "--backend",
+            "sequential", "-q", *extra]
+
+
+def test_resume_after_sigkill_equals_straight_run(tmp_path):
+    cfg = tmp_path / "toy.yaml"
+    cfg.write_text("study: toy\nsweep:\n  bc: [FF, PF]\n  slack: [0.1, 0.2]\n  F: [1, 13, 3]\n")
+    markers = tmp_path / "markers"
+    markers.mkdir()
+    env = {**os.environ, "TOY_SLEEP": "0.15", "TOY_MARKERS": str(markers)}
+    proc = subprocess.Popen(_sweep_cmd(cfg, tmp_path / "killed.h5"), env=env)
+    deadline = time.monotonic() + 30
+    while len(list(markers.iterdir())) < 5 and time.monotonic() < deadline:
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGKILL)              # the 5th point started: 4 rows are flushed
+    proc.wait()
+    started = len(list(markers.iterdir()))
+    status = store.read_table(tmp_path / "killed.h5")[0]["status"]
+    assert 4 <= int(np.sum(status != "pending")) < 18   # the file survived with the flushed rows
+    resumed = subprocess.run(_sweep_cmd(cfg, tmp_path / "killed.h5", "--resume"), env=env,
+                             capture_output=True, text=True)
+    assert resumed.returncode == 3, resumed.stderr
+    assert len(list(markers.iterdir())) - started == int(np.sum(status != "done"))  # done rows skipped
+    straight = subprocess.run(_sweep_cmd(cfg, tmp_path / "straight.h5"),
+                              env={**os.environ}, capture_output=True, text=True)
+    assert straight.returncode == 3, straight.stderr
+    _assert_same(_table(tmp_path / "killed.h5"), _table(tmp_path / "straight.h5"))
