@@ -261,8 +261,10 @@ def run_point(point: dict, settings: dict) -> dict:
         on = linear_onset(scene, eq.u, F_max=F_max)
         row.update(F_cr=on.F, F_cr_lo=on.F_lo, F_cr_hi=on.F_hi, onset=on.kind,
                    omega_onset=on.omega, n_runs=on.evaluations, F_searched=on.F_searched)
-        if scene.drag == "morrison":
-            row["_log"] = "morrison drag has no linear part about rest: the linearization is undamped"
+        row["evidence"] = ("linearization about rest has no drag term (Morrison drag is "
+                           "quadratic in the velocity)" if scene.drag == "morrison" else
+                           "linearization about rest includes drag" if scene.drag == "stokes"
+                           else "no drag")
     else:
         th = bisect_threshold(scene, eq.u, solver=solver, bracket=tuple(force.get("bracket", (0.5, 40.0))),
                               rtol=float(force.get("rtol", 0.005)), F_max=F_max,

@@ -21,7 +21,7 @@ import numpy as np
 
 from rodsweep import store
 
-FREQ_COLUMNS = ("f", "frequency", "freq")
+FREQ_COLUMNS = ("frequency_hz", "f", "frequency", "freq")
 REFERENCE_SLOPE = 5.0 / 6.0
 
 
@@ -125,7 +125,8 @@ def basestate_figure(table: dict, arrays: dict[str, dict]):
             shape.plot(a["x"], a["y"], label=label)
         if "tension" in a:
             T = np.ravel(a["tension"])
-            s = np.ravel(a["s"]) if "s" in a else np.linspace(0, 1, len(T))
+            s = next((np.ravel(a[k]) for k in ("s_mid", "s") if k in a and np.size(a[k]) == len(T)),
+                     np.linspace(0, 1, len(T)))
             tension.plot(s, T, label=label)
     shape.set(xlabel="x (m)", ylabel="y (m)", aspect="equal", title="base-state shapes")
     tension.set(xlabel="s (m)" if any("s" in a for a in arrays.values()) else "s/L",
@@ -150,7 +151,7 @@ def simulate_figure(traj: dict, title: str = ""):
         if name in traj:
             energy.plot(t, traj[name], label=name)
     if all(k in traj for k in ("E_B", "E_K", "W_F", "D")):
-        balance = traj["E_B"] + traj["E_K"] + traj["D"] - traj["W_F"]
+        balance = traj["E_B"] + traj["E_K"] + traj["D"] - traj["W_F"] - traj.get("W_pert", 0.0)
         residual.semilogy(t, np.abs(balance - balance[0]) + np.finfo(float).tiny)
     if "points" in traj and np.ndim(traj["points"]) == 3:
         for k in range(traj["points"].shape[1]):

@@ -158,13 +158,21 @@ def onset(scene: Scene, base_u: np.ndarray, *, F_max: float, rtol: float = 1e-5,
         searched = float(branch.F[-1]) if not branch.complete else F_max
         return Onset("none", float("nan"), searched, float("nan"), float("nan"), searched,
                      linear_drag, evals)
-    # a fold: restart just before it with fine steps and fit the turning point
+    # a fold: restart just before it with steps 30x, then 900x finer, and fit the turning point
     k0 = max(branch.first_segment() - 1, 0)
-    fine = static_branch(scene, branch.u[k0], F0=float(branch.F[k0]), F_max=F_max * 10,
-                         ds=ds / 30, max_ds=ds / 30, stop_at_fold=True, max_points=200)
-    kf, prevf = first_crossing(fine)
-    if kf is not None and prevf is not None:
-        return refine(float(fine.F[prevf]), fine.u[prevf], float(fine.F[kf]), fine.u[kf])
+    F_start, u_start, ds_fine = float(branch.F[k0]), branch.u[k0], ds
+    for _pass in range(2):
+        ds_fine /= 30
+        fine = static_branch(scene, u_start, F0=F_start, F_max=F_max * 10, ds=ds_fine,
+                             max_ds=ds_fine, stop_at_fold=True, max_points=400)
+        kf, prevf = first_crossing(fine)
+        if kf is not None and prevf is not None:
+            return refine(float(fine.F[prevf]), fine.u[prevf], float(fine.F[kf]), fine.u[kf])
+        if not fine.folds:
+            break
+        j0 = max(fine.first_segment() - 1, 0)
+        F_start, u_start = float(fine.F[j0]), fine.u[j0]
     Ff = fine.folds[0] if fine.folds else branch.folds[0]
-    dF = np.abs(np.diff(fine.F)).max() if len(fine.F) > 1 else Ff * rtol
-    return Onset("fold", Ff, Ff - dF, Ff + dF, float("nan"), F_max, linear_drag, evals)
+    F_seen = float(fine.F.max()) if len(fine.F) else Ff   # an equilibrium exists up to here
+    return Onset("fold", Ff, min(F_seen, Ff), Ff + abs(Ff - F_seen), float("nan"), F_max,
+                 linear_drag, evals)
