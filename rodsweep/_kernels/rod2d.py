@@ -338,6 +338,63 @@ def initial_acceleration(u, v, t, p, c, R, B, acc):
 
 
 @njit(cache=True)
+def project_velocity(u, v, p, c, B, rhs):
+    """Post-stabilization of the velocities (Ascher, Chin, Petzold & Reich 1995): replace v by
+    its M-orthogonal projection onto the tangent space of the constraints,
+    v <- v - W G^T (G W G^T)^{-1} G v with W = M^{-1}, G v_j = v_{j+1} - v_j - h th'_j t_j^perp.
+    Index-3 generalized-alpha leaves G v = O(local error); without this the velocity drift can
+    feed energy into the rod at rho_inf near 1. The projection never raises the kinetic energy.
+    Without rotary inertia the angle slots get the weight of a rotary inertia m h^2 / 12."""
+    N = c[C_N]
+    h, m, rhoI = p[P_H], p[P_M], p[P_RHOI]
+    bc0, bcL = c[C_BC0], c[C_BCL]
+    if bc0 != BC_FREE:
+        v[0] = 0.0
+        v[1] = 0.0
+    if bcL != BC_FREE:
+        v[5 * N] = 0.0
+        v[5 * N + 1] = 0.0
+    wth = 1.0 / (h * (rhoI if rhoI > 0.0 else m * h * h / 12.0))
+    n = 2 * N
+    B[:n, :] = 0.0
+    for j in range(N):
+        th = u[5 * j + 2]
+        px, py = -math.sin(th), math.cos(th)   # t_perp
+        i0, i1 = 5 * j, 5 * j + 5
+        w0 = 0.0 if (j == 0 and bc0 != BC_FREE) else 1.0 / (m * (h if j > 0 else 0.5 * h))
+        w1 = 0.0 if (j == N - 1 and bcL != BC_FREE) else 1.0 / (m * (h if j + 1 < N else 0.5 * h))
+        rhs[2 * j] = v[i1] - v[i0] - h * v[5 * j + 2] * px
+        rhs[2 * j + 1] = v[i1 + 1] - v[i0 + 1] - h * v[5 * j + 2] * py
+        # diagonal 2x2 block: (w0 + w1) I + h^2 wth t_perp t_perp^T
+        r0, r1 = 2 * j, 2 * j + 1
+        _add(B, r0, r0, w0 + w1 + h * h * wth * px * px)
+        _add(B, r0, r1, h * h * wth * px * py)
+        _add(B, r1, r0, h * h * wth * py * px)
+        _add(B, r1, r1, w0 + w1 + h * h * wth * py * py)
+        if j + 1 < N:   # coupling through the shared node j+1: -w1 I
+            _add(B, r0, r0 + 2, -w1)
+            _add(B, r1, r1 + 2, -w1)
+            _add(B, r0 + 2, r0, -w1)
+            _add(B, r1 + 2, r1, -w1)
+    st = band_solve(B, rhs, n)
+    if st != OK:
+        return st
+    for j in range(N):
+        yx, yy = rhs[2 * j], rhs[2 * j + 1]
+        th = u[5 * j + 2]
+        px, py = -math.sin(th), math.cos(th)
+        i0, i1 = 5 * j, 5 * j + 5
+        w0 = 0.0 if (j == 0 and bc0 != BC_FREE) else 1.0 / (m * (h if j > 0 else 0.5 * h))
+        w1 = 0.0 if (j == N - 1 and bcL != BC_FREE) else 1.0 / (m * (h if j + 1 < N else 0.5 * h))
+        v[i0] += w0 * yx
+        v[i0 + 1] += w0 * yy
+        v[i1] -= w1 * yx
+        v[i1 + 1] -= w1 * yy
+        v[5 * j + 2] += wth * h * (px * yx + py * yy)
+    return OK
+
+
+@njit(cache=True)
 def galpha_coefficients(rho_inf):
     """(alpha_m, alpha_f, gamma, beta) of Chung & Hulbert (1993) for spectral radius rho_inf,
     in the convention where alpha weights the old step (physics.md section 2)."""
@@ -450,6 +507,8 @@ def run(u, v, a, acc, work, t0, dt, n_steps, save_every, p, c, ctrl,
                 stats[2] += its
                 if its > stats[4]:
                     stats[4] = its
+                if st == OK:
+                    st = project_velocity(u, v, p, c, B, R)
                 if st != OK:
                     good = False
                     break
