@@ -115,6 +115,9 @@ def _axis(elem, rng=None):
     return Optional[Annotated[Union[tuple(parts)], Discriminator(lambda v: _kind(v) if isinstance(v, list) else "scalar")]]
 
 
+DEFAULT_N_ELEMENTS = {"basestate": 200}
+
+
 class RodModel(_Model):
     """Overrides of the paper's Table 1, SI units (mirrors rodsweep.scene.Rod)."""
 
@@ -157,7 +160,9 @@ class ForceModel(_Model):
 
 
 class SolverModel(_Model):
-    n_elements: Annotated[Int, Field(ge=2)] = 50
+    #: None: the study's default (basestate 200, which meets 1e-4 against the exact elastica;
+    #: 50 for dynamic studies, the knee of the work-precision chart, docs/performance.md)
+    n_elements: Optional[Annotated[Int, Field(ge=2)]] = None
     dt: Pos = 0.01
     rho_inf: Fraction = 0.8
     t_end: Pos = 40.0
@@ -258,6 +263,8 @@ class Study:
         sections = {s: getattr(m, s).model_dump(mode="json") for s in
                     ("rod", "force", "solver", "perturbation", "output")}
         sections["output"]["path"] = str(self.output_path())
+        if sections["solver"]["n_elements"] is None:
+            sections["solver"]["n_elements"] = DEFAULT_N_ELEMENTS.get(m.study, 50)
         return sections
 
     def output_path(self) -> Path:
