@@ -8,9 +8,12 @@ scene's perturbation pulse, and is integrated in chunks of ``t_end`` up to ``t_m
 signal is the transverse displacement a(t) of the material point s = 0.75 L from its start.
 
 * small motion (max |a| over the last quarter < 0.02 L): the envelope growth rate sigma of a is
-  fitted (:func:`rodsweep.observables.growth_rate`); *flapping* when sigma - 3 stderr > sigma_tol,
-  *stable* when sigma + 3 stderr < sigma_tol, else the run is extended; at ``t_max`` a rate
-  still below sigma_tol is *stable* (no growth detected), anything else *undecided*;
+  fitted (:func:`rodsweep.observables.growth_rate`) over the whole run after the pulse;
+  *flapping* when sigma - 3 stderr > sigma_tol and the envelope has grown 4-fold since the first
+  window (a beat between two neutral modes can mimic clean growth for tens of seconds, never a
+  4-fold one), or at ``t_max`` when the growth is still significant with r^2 > 0.9;
+  *stable* when sigma + 3 stderr < sigma_tol; else the run is extended (doubled); at ``t_max``
+  a rate below sigma_tol without 4-fold growth is *stable*, anything else *undecided*;
 * a run whose Newton iteration fails after the motion has grown beyond 0.02 L is *flapping*
   (unbounded growth, e.g. without drag); one that fails earlier is *failed* (undecided);
 * large motion: *flapping* when the rod keeps moving (the peak speed over the last window is at
@@ -35,6 +38,7 @@ from rodsweep.scene import Scene, scene_from_point
 from rodsweep.stability import onset as linear_onset
 
 A_BIG = 0.02
+GROWTH_FACTOR = 4.0
 SIGNAL_S = 0.75
 
 COLUMNS = (
@@ -119,7 +123,7 @@ def classify(scene: Scene, u_start: np.ndarray, *, solver: Solver, t_end: float,
         amp = float(np.abs(a[late]).max() / L)
         ev = RunEvidence(scene.F, "undecided", late_amplitude=amp, t_integrated=t_run,
                          start=start, final=st)
-        at_max = t_run >= t_max - 1e-9
+        at_max = t_run >= t_max - solver.dt
         if amp > A_BIG or np.abs(a).max() / L > 5 * A_BIG:
             v_late = float(v[late].max())
             v_prev = float(v[prev].max()) if prev.any() else np.inf
@@ -136,13 +140,17 @@ def classify(scene: Scene, u_start: np.ndarray, *, solver: Solver, t_end: float,
                 g = obs.growth_rate(t[keep], a[keep])
                 ev.growth_rate = g.rate
                 err = 3 * g.rate_stderr if math.isfinite(g.rate_stderr) else np.inf
-                if g.rate - err > sig_tol:
+                tk, ak = t[keep], np.abs(a[keep])
+                a_first = ak[tk <= tk[0] + min(W, 0.25 * (tk[-1] - tk[0]))].max()
+                factor = float(ak[tk >= tk[-1] - W].max() / a_first) if a_first > 0 else np.inf
+                growing = g.rate - err > sig_tol
+                if growing and (factor >= GROWTH_FACTOR or (at_max and g.r2 > 0.9)):
                     ev.verdict = "flapping"
-                    ev.omega = _omega(t[keep], a[keep] * np.exp(-g.rate * (t[keep] - t[-1])))
+                    ev.omega = _omega(tk, a[keep] * np.exp(-g.rate * (tk - tk[-1])))
                 elif g.rate + err < sig_tol:
                     ev.verdict = "stable"
                 elif at_max:
-                    ev.verdict = "stable" if g.rate < sig_tol else "undecided"
+                    ev.verdict = "stable" if (g.rate < sig_tol and factor < GROWTH_FACTOR) else "undecided"
             else:
                 ev.verdict = "stable"   # the perturbation left no trace at all
         if ev.verdict != "undecided" or at_max:
