@@ -1,0 +1,42 @@
+"""Limit cycles: the FFT frequency against the zero-crossing period, convergence in dt and h,
+and the cycle-averaged power balance of a steady state."""
+
+import pytest
+
+from rodsweep.base_state import base_state
+from rodsweep.frequency import measure, run_point
+from rodsweep.integrate import Solver
+from rodsweep.scene import Perturbation, paper_scene
+
+
+def _measure(bc, slack, F, drag, N=50, dt=0.01):
+    sc = paper_scene(bc, slack=slack, F=F, drag=drag, perturbation=Perturbation(1e-3, 0.5))
+    return measure(sc, base_state(sc, N).u, solver=Solver(n_elements=N, dt=dt), t_end=40.0,
+                   t_max=200.0)
+
+
+@pytest.mark.parametrize("bc, slack, F, drag", [("cantilever", 0.0, 5.0, "stokes"),
+                                                ("FF", 0.3, 20.0, "morrison"),
+                                                ("PF", 0.3, 20.0, "morrison")])
+def test_fft_agrees_with_zero_crossings_and_power_balances(bc, slack, F, drag):
+    r = _measure(bc, slack, F, drag)
+    assert r.quality == "periodic" and r.estimate.cycles >= 8
+    assert r.estimate.freq_hz * r.period_zc == pytest.approx(1.0, rel=5e-3)
+    assert r.P_follower > 0
+    assert abs(r.power_balance) < 0.01
+
+
+def test_frequency_converges_in_dt_and_h():
+    f = {key: _measure("FF", 0.3, 20.0, "morrison", N=N, dt=dt).estimate.freq_hz
+         for key, (N, dt) in {"coarse": (25, 0.02), "mid": (50, 0.01), "fine": (100, 0.005)}.items()}
+    assert abs(f["mid"] - f["fine"]) < 0.5 * abs(f["coarse"] - f["fine"])
+    assert f["mid"] == pytest.approx(f["fine"], rel=0.01)
+
+
+def test_no_oscillation_below_onset_is_flagged():
+    """Below F_cr the kicked rod returns to rest: no frequency is reported."""
+    row = run_point({"bc": "cantilever", "direction": "towards-fixed", "slack": None,
+                     "drag": "stokes", "F": 1.0},
+                    {"solver": {"n_elements": 30, "t_end": 40.0, "t_max": 80.0},
+                     "perturbation": {"amplitude": 1e-3, "duration": 0.5}})
+    assert row["quality"] != "periodic" and row["frequency_hz"] != row["frequency_hz"]
