@@ -24,7 +24,9 @@ def provenance(argv) -> dict:
             "python": platform.python_version(), "numpy": np.__version__,
             "scipy": scipy.__version__, "numba": numba.__version__,
             "cpu": platform.processor() or platform.machine(), "cpu_count": os.cpu_count(),
-            "numba_threads": numba.config.NUMBA_NUM_THREADS}
+            "numba_threads": numba.config.NUMBA_NUM_THREADS,
+            "openblas_threads": os.environ.get("OPENBLAS_NUM_THREADS"),
+            "load_average_1_5_15min": os.getloadavg()}
 
 
 def _clean(x):

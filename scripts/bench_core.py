@@ -21,6 +21,10 @@ Usage: python scripts/bench_core.py [--quick]
 
 from __future__ import annotations
 
+import os
+
+for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+    os.environ.setdefault(_v, "1")   # one core: the goals are per core and the machine is shared
 import argparse
 import json
 import math

@@ -27,6 +27,10 @@ Usage: python scripts/stability_map.py [--quick]
 
 from __future__ import annotations
 
+import os
+
+for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+    os.environ.setdefault(_v, "1")   # one core: the goals are per core and the machine is shared
 import argparse
 import math
 import sys
@@ -43,8 +47,8 @@ from rodsweep.base_state import base_state  # noqa: E402
 from rodsweep.integrate import Solver, from_angles, integrate, rest_state, warm_up  # noqa: E402
 from rodsweep.scene import paper_scene  # noqa: E402
 
-T_SIM = 3.0
-MAX_STEPS = 3000
+T_SIM = 10.0
+MAX_STEPS = 5000
 EXPLICIT_STEPS = 4000
 BETA1 = 1.8751  # beta_1 L, first cantilever mode
 MODES = ["ok", "spurious-damping", "energy-loss", "energy-growth", "newton-failed", "blow-up"]

@@ -22,6 +22,10 @@ Usage: python scripts/work_precision.py [--quick]
 
 from __future__ import annotations
 
+import os
+
+for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+    os.environ.setdefault(_v, "1")   # one core: the goals are per core and the machine is shared
 import argparse
 import math
 import sys
@@ -75,25 +79,34 @@ def frequency_point(name, N, dt, rho):
 
 
 def fit_growth(t, y):
-    """Least-squares fit of y = c + A exp(sigma t) sin(omega t + phi) (scipy curve_fit);
-    returns (sigma, omega)."""
+    """Least-squares fit of y = c + A exp(sigma t) sin(omega t + phi) (scipy curve_fit), or of
+    log|y| = c + sigma t when y keeps its sign; returns (sigma, omega)."""
+    import warnings
+
     from scipy.optimize import curve_fit
-    z = y - y[0]
+    warnings.filterwarnings("ignore", category=RuntimeWarning)
+    from scipy.optimize import OptimizeWarning
+    warnings.filterwarnings("ignore", category=OptimizeWarning)
+    z = y / np.abs(y).max()   # y about the straight base state (y = 0); unit scale for curve_fit
+    if np.all(z > 0) or np.all(z < 0):   # no oscillation: a real rightmost eigenvalue
+        return float(np.polyfit(t, np.log(np.abs(z)), 1)[0]), 0.0
     k = np.nonzero(np.diff(np.sign(z - z.mean())))[0]
     w0 = math.pi / np.mean(np.diff(t[k])) if k.size > 2 else 1.7
-    A0 = np.abs(z).max() * math.exp(-1.0 * (t[-1] - t[0]))
+    head = t <= t[0] + 0.2 * (t[-1] - t[0])
+    A0 = np.abs(z[head]).max()
 
     def model(tt, c, A, s, w, ph):
         return c + A * np.exp(s * (tt - t[0])) * np.sin(w * tt + ph)
     best = None
-    for ph in (0.0, 1.5, 3.0, 4.5):
-        try:
-            p, _ = curve_fit(model, t, z, p0=(0.0, A0, 1.0, w0, ph), maxfev=4000)
-        except RuntimeError:
-            continue
-        res = float(np.sum((model(t, *p) - z) ** 2))
-        if best is None or res < best[0]:
-            best = (res, p)
+    for s0 in (1.0, -0.5):
+        for ph in (0.0, 1.5, 3.0, 4.5):
+            try:
+                p, _ = curve_fit(model, t, z, p0=(0.0, A0, s0, w0, ph), maxfev=4000)
+            except RuntimeError:
+                continue
+            res = float(np.sum((model(t, *p) - z) ** 2))
+            if best is None or res < best[0]:
+                best = (res, p)
     return (best[1][2], abs(best[1][3])) if best else (math.nan, math.nan)
 
 
