@@ -352,7 +352,7 @@ def state_at_force(scene: Scene, base_u: np.ndarray, F: float, *, branch: Branch
     if F == 0.0:
         return base_u.copy()
     if branch is None:
-        branch = static_branch(scene, base_u, F_max=F)
+        branch = static_branch(scene, base_u, F_max=F, stop_at_fold=True)
     k = branch.first_segment()
     Fb = branch.F[: k + 1]
     if F > Fb[-1] * (1 + 1e-12):
@@ -375,6 +375,8 @@ COLUMNS = (
     ("RLy", "f8", "N", "force of the support on the rod at s = L, y"),
     ("ML", "f8", "N m", "bending moment EI theta_s at s = L"),
     ("fold_F", "f8", "N/m", "first fold of the static branch below the point's F (NaN: none)"),
+    ("growth_rate", "f8", "1/s", "largest real part of the linearized eigenvalues"),
+    ("stability", "str", "", "stable | neutral (undamped, on the imaginary axis) | unstable"),
 )
 
 
@@ -388,7 +390,7 @@ def run_point(point: dict, settings: dict) -> dict:
     eq = base_state(scene, N)
     u, fold = eq.u, float("nan")
     if scene.F > 0:
-        br = static_branch(scene, eq.u, F_max=scene.F)
+        br = static_branch(scene, eq.u, F_max=scene.F, stop_at_fold=True)
         fold = br.folds[0] if br.folds else float("nan")
         u = state_at_force(scene, eq.u, scene.F, branch=br)
         if u is None:
@@ -398,6 +400,11 @@ def run_point(point: dict, settings: dict) -> dict:
     row = {k: d[k] for k in ("E_B", "max_deflection", "R0x", "R0y", "M0", "RLx", "RLy", "ML")}
     row["P_norm"] = -d["RLx"] * scene.rod.L**2 / scene.rod.EI
     row["fold_F"] = fold
+    from rodsweep.stability import spectrum
+    rate = spectrum(scene, u).growth_rate()
+    tol = 1e-7 / scene.rod.time_scale
+    row["growth_rate"] = rate
+    row["stability"] = "unstable" if rate > tol else "neutral" if rate > -tol else "stable"
     h = scene.rod.L / N
     row["_arrays"] = {"s": np.linspace(0, scene.rod.L, N + 1), "s_mid": (np.arange(N) + 0.5) * h,
                       **{k: d[k] for k in ("x", "y", "theta", "kappa", "tension", "shear")}}

@@ -166,6 +166,31 @@ def export(results: Annotated[Path, typer.Argument(help="HDF5 results file.", sh
     writer.writerows([["nan" if v is None else v for v in r] for r in rows])
 
 
+@app.command(epilog="Example: rodsweep fit freq.h5 --F-min 60")
+def fit(results: Annotated[Path, typer.Argument(help="HDF5 results file of a frequency study.",
+                                                show_default=False)],
+        F_min: Annotated[float, typer.Option("--F-min", help="Smallest F fitted, N/m.")] = 0.0,
+        F_max: Annotated[float, typer.Option("--F-max", help="Largest F fitted, N/m.")] = math.inf):
+    """Fit frequency ~ F^b per end condition, slack and drag over an F range (periodic rows only);
+    prints exponent b +- its standard error beside 5/6 (Morrison scaling) and 4/3 (linear drag)."""
+    from rodsweep.frequency import power_laws  # noqa: PLC0415
+    from rodsweep.store import StoreError, read_table  # noqa: PLC0415
+
+    try:
+        table, _ = read_table(results, "frequency")
+    except StoreError as exc:
+        _fail([str(exc)])
+    rows = power_laws(table, F_min=F_min, F_max=F_max)
+    if not rows:
+        _fail([f"{results}: no curve has two periodic points with {F_min} <= F <= {F_max}"])
+    typer.echo("bc          direction         slack  drag      n   F range (N/m)     exponent b")
+    for r in rows:
+        slack = "" if r["slack"] is None else f"{r['slack']:.3g}"
+        typer.echo(f"{r['bc']:11s} {r['direction'] or '':17s} {slack:6s} {r['drag']:9s} {r['n']:2d}"
+                   f"   {r['F_lo']:7.3g} - {r['F_hi']:<7.3g}  {r['exponent']:.4f} +- "
+                   f"{r['exponent_stderr']:.4f}   (5/6 = 0.8333, 4/3 = 1.3333)")
+
+
 @app.command(epilog="Example: rodsweep plot crit.h5 -o figures/")
 def plot(results: Annotated[Path, typer.Argument(help="HDF5 results file.", show_default=False)],
          out: Annotated[Optional[Path], typer.Option(

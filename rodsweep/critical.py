@@ -186,7 +186,7 @@ def bisect_threshold(scene: Scene, base_u: np.ndarray, *, solver: Solver, bracke
     """F_cr by bisection on F over classified time integrations, expanding ``bracket`` when it
     does not straddle the threshold (down by halves to bracket[0]/64, up by doubling to F_max).
     An undecided run stops the bisection with status "undecided" and the bracket so far."""
-    branch = static_branch(scene, base_u, F_max=F_max)
+    branch = static_branch(scene, base_u, F_max=F_max, stop_at_fold=True)
     runs: list[RunEvidence] = []
 
     def run(F):

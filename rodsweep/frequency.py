@@ -74,7 +74,7 @@ def measure(scene: Scene, base_u: np.ndarray, *, solver: Solver, t_end: float = 
             t_max: float = 400.0, window: float = 40.0, save_dt: float = 0.05,
             s_points=(0.25, 0.5, 0.75)) -> FrequencyResult:
     """Integrate to a steady limit cycle and measure it (see the module docstring)."""
-    branch = static_branch(scene, base_u, F_max=scene.F)
+    branch = static_branch(scene, base_u, F_max=scene.F, stop_at_fold=True)
     u = state_at_force(scene, base_u, scene.F, branch=branch)
     start = "base-under-F" if u is not None else "base-at-F0"
     st = rest_state(u if u is not None else base_u)
@@ -144,3 +144,28 @@ def run_point(point: dict, settings: dict) -> dict:
     if res.quality != "periodic":
         row["_log"] = f"F = {scene.F:g} N/m: {res.quality}"
     return row
+
+
+def power_laws(table: dict, *, F_min: float = 0.0, F_max: float = math.inf) -> list[dict]:
+    """Fit frequency ~ F^b per curve (bc, direction, slack, drag) of a ``frequency`` table over
+    F_min <= F <= F_max, using rows whose quality is "periodic". Least squares in log-log
+    (:func:`rodsweep.observables.power_law_fit`); returns one dict per curve with the exponent,
+    its standard error, the prefactor (Hz at F = 1 N/m) and the number of points."""
+    rows = []
+    keys = ("bc", "direction", "slack", "drag")
+
+    def key(i):   # NaN (a collapsed slack) must compare equal to itself
+        return tuple(None if isinstance(v, float) and math.isnan(v) else v
+                     for v in (table[k][i] for k in keys))
+    labels = [key(i) for i in range(len(table["F"]))]
+    for curve in dict.fromkeys(labels):
+        sel = np.array([lab == curve for lab in labels])
+        sel &= (table["quality"] == "periodic") & (table["F"] >= F_min) & (table["F"] <= F_max)
+        if sel.sum() < 2:
+            continue
+        fit = obs.power_law_fit(table["F"][sel], table["frequency_hz"][sel])
+        rows.append({**dict(zip(keys, curve)), "exponent": fit.exponent,
+                     "exponent_stderr": fit.exponent_stderr, "prefactor_hz": fit.prefactor,
+                     "n": fit.n, "F_lo": float(table["F"][sel].min()),
+                     "F_hi": float(table["F"][sel].max())})
+    return rows

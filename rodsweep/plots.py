@@ -164,6 +164,437 @@ def simulate_figure(traj: dict, title: str = ""):
     return fig
 
 
+
+# ------------------------------------------------------------------ paper figures (docs/paper.md)
+
+LINEAR_DRAG_SLOPE = 4.0 / 3.0
+
+
+def _crossing_times(t, y):
+    """Upward crossings of the mean of the last third of y (linear interpolation)."""
+    t, y = np.asarray(t, float), np.asarray(y, float)
+    d = y - y[2 * len(y) // 3:].mean()
+    k = np.nonzero((d[:-1] < 0) & (d[1:] >= 0))[0]
+    return t[k] - d[k] * (t[k + 1] - t[k]) / (d[k + 1] - d[k])
+
+
+def last_periods(t, y, n: int = 1) -> tuple[float, float]:
+    """(t_a, t_b) spanning the last ``n`` full periods of the oscillating signal y(t), from its
+    upward mean crossings; the last third of the record when there are too few crossings."""
+    tc = _crossing_times(t, y)
+    if tc.size >= n + 1:
+        return float(tc[-n - 1]), float(tc[-1])
+    return float(t[2 * len(t) // 3]), float(t[-1])
+
+
+def _signal(traj: dict) -> np.ndarray:
+    """Transverse position of the material point s = 0.75 L (the frequency study's signal)."""
+    if "points" in traj and np.ndim(traj["points"]) == 3:
+        return traj["points"][:, -1, 1]
+    y = traj["y"]
+    return y[:, int(round(0.75 * (y.shape[1] - 1)))]
+
+
+def period_shapes_figure(runs: list[tuple[str, dict]], n_snapshots: int = 8):
+    """Fig. 2: centreline snapshots over the last full period of each run (colour = phase
+    t/T in [0, 1)), equal aspect, one panel per run; material-point paths in grey."""
+    from matplotlib import cm  # noqa: PLC0415
+    from matplotlib.colors import Normalize  # noqa: PLC0415
+    fig, axes = _figure(len(runs), width=4.2, height=4.0)
+    norm = Normalize(0.0, 1.0)
+    for ax, (label, traj) in zip(axes, runs):
+        t = np.asarray(traj["t"])
+        ta, tb = last_periods(t, _signal(traj), 1)
+        period = tb - ta
+        for phase in np.arange(n_snapshots) / n_snapshots:
+            k = int(np.argmin(np.abs(t - (ta + phase * period))))
+            ax.plot(traj["x"][k], traj["y"][k], color=cm.viridis(norm(phase)), lw=1.4)
+        sel = (t >= ta) & (t <= tb)
+        if "points" in traj and np.ndim(traj["points"]) == 3:
+            for j in range(traj["points"].shape[1]):
+                ax.plot(traj["points"][sel, j, 0], traj["points"][sel, j, 1], color="0.6", lw=0.7)
+        ax.plot([0], [0], "ks", ms=5)
+        ax.set(aspect="equal", xlabel="x (m)", ylabel="y (m)",
+               title=f"{label}\nT = {period:.3g} s (f = {1 / period:.3g} Hz)")
+    fig.colorbar(cm.ScalarMappable(norm=norm, cmap="viridis"), ax=list(axes), label="phase t/T",
+                 shrink=0.7)
+    return fig
+
+
+def energy_exchange_figure(traj: dict, title: str = "", n_periods: int = 3):
+    """Fig. 4: E_B, E_K, W_F, D against t (whole run and the last ``n_periods`` periods, the
+    works taken from the window start), and the paths of the tracked material points over the
+    last ``n_periods`` periods with the shapes at the extrema of E_B in the last period
+    (A, C, E: minima; B, D: maxima)."""
+    fig, (whole, zoom, paths) = _figure(3, width=4.8, height=4.0)
+    t = np.asarray(traj["t"])
+    names = ("E_B", "E_K", "W_F", "D")
+    for name in names:
+        whole.plot(t, traj[name], label=name, lw=1)
+    whole.set(xlabel="t (s)", ylabel="energy (J)", title=title or "energies")
+    whole.legend(fontsize="small")
+    ta, tb = last_periods(t, _signal(traj), n_periods)
+    sel = (t >= ta) & (t <= tb)
+    k0 = int(np.flatnonzero(sel)[0])
+    for name in names:
+        v = np.asarray(traj[name])
+        shift = v[k0] if name in ("W_F", "D") else 0.0
+        zoom.plot(t[sel], v[sel] - shift, label=name + (" - value at window start" if shift else ""))
+    zoom.set(xlabel="t (s)", ylabel="energy (J)", title=f"last {n_periods} periods")
+    zoom.legend(fontsize="x-small")
+    # shapes at the extrema of E_B over the last period
+    t1a, t1b = last_periods(t, _signal(traj), 1)
+    one = np.flatnonzero((t >= t1a) & (t <= t1b))
+    if "x" in traj and one.size > 4:
+        eb = np.asarray(traj["E_B"])[one]
+        ext = [i for i in range(1, len(eb) - 1)
+               if (eb[i] - eb[i - 1]) * (eb[i + 1] - eb[i]) < 0]
+        for n, i in enumerate(ext[:6]):
+            k = one[i]
+            paths.plot(traj["x"][k], traj["y"][k], color="0.75", lw=1)
+            j = int(np.argmax(np.abs(traj["y"][k])))
+            paths.annotate(f"{chr(65 + n)} ({'max' if eb[i] > eb[i - 1] else 'min'} E_B)",
+                           (traj["x"][k][j], traj["y"][k][j]), fontsize="x-small", color="0.4")
+    if "points" in traj and np.ndim(traj["points"]) == 3:
+        for j in range(traj["points"].shape[1]):
+            paths.plot(traj["points"][sel, j, 0], traj["points"][sel, j, 1], lw=1.2,
+                       label=f"point {j}")
+        paths.legend(fontsize="small")
+    paths.set(aspect="equal", xlabel="x (m)", ylabel="y (m)",
+              title="material-point paths (last periods)")
+    return fig
+
+
+def static_shapes_figure(table: dict, arrays: dict[str, dict]):
+    """Fig. 3: static shapes for increasing F (colour = F) and their E_B and maximum
+    deflection against F."""
+    from matplotlib import cm  # noqa: PLC0415
+    from matplotlib.colors import Normalize  # noqa: PLC0415
+    fig, (shape, curve) = _figure(2, width=5.0, height=4.0)
+    ok = np.flatnonzero(_done(table))
+    F = table["F"][ok]
+    norm = Normalize(float(F.min()), float(F.max()) if F.max() > F.min() else float(F.min()) + 1)
+    for i in ok[np.argsort(F)]:
+        a = arrays.get(table["run_id"][i], {})
+        if "x" in a:
+            shape.plot(a["x"], a["y"], color=cm.plasma(norm(table["F"][i])),
+                       label=f"F = {table['F'][i]:g} N/m")
+    shape.set(aspect="equal", xlabel="x (m)", ylabel="y (m)",
+              title=f"{_series_key(table, ok[0])}, slack {table['slack'][ok[0]]:g}")
+    shape.legend(fontsize="x-small")
+    order = ok[np.argsort(F)]
+    curve.plot(table["F"][order], table["E_B"][order], "o-", label="E_B (J)")
+    if "max_deflection" in table:
+        ax2 = curve.twinx()
+        ax2.plot(table["F"][order], table["max_deflection"][order], "s--", color="C1")
+        ax2.set_ylabel("max deflection (m)", color="C1")
+    curve.set(xlabel="F (N/m)", ylabel="E_B (J)", title="bending energy and deflection")
+    return fig
+
+
+def base_shapes_figure(table: dict, arrays: dict[str, dict]):
+    """Fig. 1: base shapes (top) and tension along s (bottom), one column per end condition;
+    the dashed line is the unbuckled rod L_ee/L = 1."""
+    bcs = list(dict.fromkeys(table["bc"][_done(table)]))
+    fig, axes = _figure(len(bcs), 2, width=5.0, height=3.2)
+    for c, bc in enumerate(bcs):
+        shape, tension = axes[c], axes[len(bcs) + c]
+        rows = [i for i in np.flatnonzero(_done(table)) if table["bc"][i] == bc]
+        L = None
+        for i in sorted(rows, key=lambda i: table["slack"][i]):
+            a = arrays.get(table["run_id"][i], {})
+            lab = f"L_ee/L = {1 - table['slack'][i]:.2f}"
+            if "x" in a:
+                shape.plot(a["x"], a["y"], label=lab)
+                L = float(a["s"][-1]) if "s" in a else L
+            if "tension" in a:
+                T = np.ravel(a["tension"])
+                s = a["s_mid"] if "s_mid" in a and np.size(a["s_mid"]) == T.size else np.linspace(0, 1, T.size)
+                tension.plot(s, T, label=lab)
+        if L:
+            shape.plot([0, L], [0, 0], "k--", lw=0.8, label="L_ee/L = 1")
+        shape.set(aspect="equal", xlabel="x (m)", ylabel="y (m)", title=f"{bc} base states")
+        shape.legend(fontsize="x-small", ncols=2)
+        tension.set(xlabel="s (m)", ylabel="tension f_3 (N)", title=f"{bc}: tension along the rod")
+    return fig
+
+
+def critical_energy_figure(table: dict):
+    """Fig. 5b from a critical table: the base-state bending energy E_B0 against slack."""
+    fig, (ax,) = _figure()
+    ok = _done(table) & np.isfinite(table["E_B0"]) & np.isfinite(table["slack"])
+    for key in dict.fromkeys(_series_key(table, i) for i in np.flatnonzero(ok)):
+        sel = np.array([i for i in np.flatnonzero(ok) if _series_key(table, i) == key])
+        slack, E = table["slack"][sel], table["E_B0"][sel]
+        _, first = np.unique(slack, return_index=True)
+        ax.plot(slack[first], E[first], "o-", label=key)
+    ax.set(xlabel="slack 1 - L_ee/L", ylabel="E_B of the base state (J)", title="base-state bending energy")
+    ax.legend(fontsize="small")
+    return fig
+
+
+def _tables(paths, study):
+    out = []
+    for p in paths:
+        p = Path(p)
+        if p.exists() and study in store.studies_in(p):
+            out.append((p, store.read_table(p, study)[0]))
+    return out
+
+
+def paper_critical_figure(critical_paths, basestate_paths=()):
+    """Fig. 5a/5b from several files: (a) F_cr against slack per end condition: lines for the
+    linear method, open markers with bracket error bars for bisection, per drag law and
+    n_elements (from the file's resolved settings); cantilever levels dashed; (b) E_B of the
+    base state against slack (basestate files, and E_B0 of the critical files)."""
+    fig, (a, b) = _figure(2, width=5.6, height=4.4)
+    markers = {"morrison": "o", "stokes": "s", "none": "^"}
+    colors = {"FF": "C0", "PF": "C1", "cantilever": "k"}
+    seen_cant = set()
+    for path, table in _tables(critical_paths, "critical"):
+        N = _n_elements(path)
+        ok = np.flatnonzero(_done(table) & np.isfinite(table["F_cr"]))
+        groups = dict.fromkeys((table["bc"][i], table["direction"][i], table["drag"][i], table["method"][i])
+                               for i in ok)
+        for bc, direction, drag, method in groups:
+            sel = np.array([i for i in ok if (table["bc"][i], table["direction"][i], table["drag"][i],
+                                              table["method"][i]) == (bc, direction, drag, method)])
+            lab = f"{bc}{' ' + direction if direction and bc == 'PF' else ''}, [{drag}], {method}, N={N}"
+            if bc == "cantilever":
+                key = (drag, method)
+                if key not in seen_cant:
+                    seen_cant.add(key)
+                    a.axhline(table["F_cr"][sel][0], color="0.5", ls="--" if method == "linear" else ":",
+                              lw=0.8)
+                    a.annotate(f"cantilever [{drag}] {method}: {table['F_cr'][sel][0]:.3g}",
+                               (0.05, table["F_cr"][sel][0]), fontsize="xx-small", color="0.4")
+                continue
+            sl = table["slack"][sel]
+            order = np.argsort(sl)
+            F = table["F_cr"][sel][order]
+            c = colors.get(bc, "C2") if direction != "away-from-fixed" else "C3"
+            if method == "linear":
+                a.plot(sl[order], F, "-" if N == 50 else ":", color=c, marker=markers.get(drag, "x"),
+                       ms=3 if drag == "morrison" and N == 50 else 5, mfc="none" if N != 50 else c,
+                       lw=1.2 if N == 50 else 0.8, label=lab)
+            else:
+                lo, hi = table["F_cr_lo"][sel][order], table["F_cr_hi"][sel][order]
+                yerr = np.vstack([F - lo, hi - F])
+                a.errorbar(sl[order], F, yerr=np.where(np.isfinite(yerr), yerr, 0), ls="none",
+                           marker=markers.get(drag, "x"), mfc="none", ms=8 if N == 50 else 11,
+                           color=c, capsize=2, label=lab)
+    a.set(xlabel="slack 1 - L_ee/L", ylabel="F_cr (N/m)", title="(a) critical follower force")
+    a.legend(fontsize="xx-small", ncols=1)
+    for path, table in _tables(basestate_paths, "basestate"):
+        N = _n_elements(path)
+        ok = np.flatnonzero(_done(table) & np.isfinite(table["E_B"]))
+        for bc in dict.fromkeys(table["bc"][ok]):
+            sel = np.array([i for i in ok if table["bc"][i] == bc])
+            order = np.argsort(table["slack"][sel])
+            b.plot(table["slack"][sel][order], table["E_B"][sel][order], "o-", color=colors.get(bc),
+                   label=f"{bc}, basestate N={N}")
+    for path, table in _tables(critical_paths, "critical"):
+        N = _n_elements(path)
+        ok = np.flatnonzero(_done(table) & np.isfinite(table["E_B0"]) & np.isfinite(table["slack"])
+                            & (table["drag"] == "morrison") & (table["direction"] != "away-from-fixed"))
+        if not ok.size or N == 100:
+            continue
+        for bc in dict.fromkeys(table["bc"][ok]):
+            sel = np.array([i for i in ok if table["bc"][i] == bc])
+            sl, first = np.unique(table["slack"][sel], return_index=True)
+            b.plot(sl, table["E_B0"][sel][first], "x", color=colors.get(bc), ms=7,
+                   label=f"{bc}, E_B0 of {path.stem} (N={N})")
+    b.set(xlabel="slack 1 - L_ee/L", ylabel="E_B (J)", title="(b) base-state bending energy")
+    if b.get_legend_handles_labels()[0]:
+        b.legend(fontsize="x-small")
+    return fig
+
+
+def _n_elements(path) -> int | None:
+    """n_elements from the resolved study stored in a results file."""
+    import json  # noqa: PLC0415
+    import h5py  # noqa: PLC0415
+    try:
+        with h5py.File(path, "r") as f:
+            raw = f["provenance/config_resolved_json"][()]
+        cfg = json.loads(raw.decode() if isinstance(raw, bytes) else raw)
+        return int(cfg.get("settings", cfg).get("solver", {}).get("n_elements"))
+    except (KeyError, OSError, TypeError, ValueError):
+        return None
+
+
+def frequency_series(tables) -> dict[str, dict]:
+    """Merge frequency tables into series keyed ``"bc, slack s"`` (the cantilever has none):
+    each {F, f, quality, F_onset}: F_onset is the smallest F of the series whose row is
+    periodic (an upper estimate of the onset on the F grid)."""
+    name = None
+    series: dict[str, dict] = {}
+    for table in tables:
+        name = next((c for c in FREQ_COLUMNS if c in table), None)
+        if name is None:
+            continue
+        for i in np.flatnonzero(_done(table)):
+            sl = table["slack"][i]
+            key = table["bc"][i] + (f", slack {sl:g}" if np.isfinite(sl) else "")
+            if table["direction"][i] == "away-from-fixed":
+                key += " (F->P)"
+            s = series.setdefault(key, {"F": [], "f": [], "quality": []})
+            s["F"].append(float(table["F"][i]))
+            s["f"].append(float(table[name][i]))
+            s["quality"].append(str(table["quality"][i]))
+    for s in series.values():
+        order = np.argsort(s["F"])
+        for k in ("F", "f", "quality"):
+            s[k] = np.asarray(s[k], dtype=object if k == "quality" else float)[order]
+        per = s["quality"] == "periodic"
+        s["F_onset"] = float(s["F"][per].min()) if per.any() else float("nan")
+    return series
+
+
+def frequency_fits(series: dict[str, dict], fit_factor: float = 3.0) -> dict[str, dict]:
+    """Per series: the power-law fit log f = a + b log F over the periodic rows with
+    F >= fit_factor * F_onset (``rodsweep.observables.power_law_fit`` when it exists)."""
+    fits = {}
+    for key, s in series.items():
+        per = (s["quality"] == "periodic") & np.isfinite(s["f"])
+        sel = per & (s["F"] >= fit_factor * s["F_onset"])
+        try:
+            a, b, se = fit_power_law(s["F"][sel], s["f"][sel])
+        except ValueError:
+            continue
+        fits[key] = {"a": a, "b": b, "se": se, "n": int(sel.sum()), "F_min": float(s["F"][sel].min()),
+                     "F_max": float(s["F"][sel].max())}
+    return fits
+
+
+def paper_frequency_figure(tables, fit_factor: float = 3.0):
+    """Fig. 6: frequency against F on log-log axes for every series of the given frequency
+    tables (periodic rows filled, other rows at their zero-crossing-free positions omitted),
+    the fitted slopes over F >= fit_factor * F_onset, and reference slopes 5/6 and 4/3."""
+    series = frequency_series(tables)
+    fits = frequency_fits(series, fit_factor)
+    fig, (ax, rel) = _figure(2, width=5.4, height=4.4)
+    for n, (key, s) in enumerate(series.items()):
+        per = (s["quality"] == "periodic") & np.isfinite(s["f"])
+        c = f"C{n % 10}"
+        lab = key
+        if key in fits:
+            ft = fits[key]
+            grid = np.geomspace(ft["F_min"], ft["F_max"], 10)
+            ax.plot(grid, np.exp(ft["a"]) * grid ** ft["b"], color=c, lw=0.8)
+            lab += f": b = {ft['b']:.3f} ± {ft['se']:.3f}"
+        ax.plot(s["F"][per], s["f"][per], "o-", color=c, ms=3.5, lw=0.6, label=lab)
+        rel.plot(s["F"][per], s["f"][per] / s["F"][per] ** REFERENCE_SLOPE, "o-", color=c, ms=3, lw=0.6,
+                 label=key)
+    allF = np.concatenate([s["F"] for s in series.values()]) if series else np.array([1.0, 10.0])
+    allf = np.concatenate([s["f"] for s in series.values()]) if series else np.array([1.0, 10.0])
+    ok = np.isfinite(allf) & (allf > 0)
+    if ok.any():
+        F0, f0 = float(np.max(allF[ok])), float(np.nanmedian(allf[ok][allF[ok] == np.max(allF[ok])]))
+        grid = np.geomspace(np.min(allF[ok]), F0, 20)
+        ax.plot(grid, f0 * (grid / F0) ** REFERENCE_SLOPE, "k--", lw=1.2, label="slope 5/6")
+        ax.plot(grid, f0 * (grid / F0) ** LINEAR_DRAG_SLOPE, "k:", lw=1.0, label="slope 4/3 (linear drag)")
+    ax.set(xscale="log", yscale="log", xlabel="F (N/m)", ylabel="frequency (Hz)",
+           title=f"Fig. 6: [M] drag; fits over F >= {fit_factor:g} F_onset")
+    ax.legend(fontsize="xx-small")
+    rel.set(xscale="log", xlabel="F (N/m)", ylabel="f / F^(5/6)", title="compensated by F^(5/6)")
+    rel.legend(fontsize="xx-small")
+    return fig
+
+
+def _read_runs(path, study="simulate"):
+    table, _ = store.read_table(path, study)
+    runs = []
+    flat = store.read_arrays(path, study)
+    if "t" in flat:
+        runs.append((_series_key(table, 0), flat))
+    for i, rid in enumerate(table["run_id"]):
+        traj = store.read_arrays(path, study, rid)
+        if "t" in traj:
+            label = _series_key(table, i)
+            if np.isfinite(table["slack"][i]):
+                label += f", slack {table['slack'][i]:g}"
+            runs.append((label + f", F = {table['F'][i]:g} N/m", traj))
+    return table, runs
+
+
+def paper_figures(results_dir: str | Path, outdir: str | Path) -> list[Path]:
+    """The paper's figures fig1 .. fig6 (docs/paper.md) from the HDF5 files that
+    ``scripts/reproduce_paper.sh`` writes into ``results_dir`` (fig1.h5, fig2.h5, ...). Figures
+    whose files are missing are skipped. Returns the PNG paths."""
+    from rodsweep import __version__  # noqa: PLC0415
+    rd, outdir = Path(results_dir), Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    figs = []
+    if (rd / "fig1.h5").exists():
+        table, _ = store.read_table(rd / "fig1.h5", "basestate")
+        arrays = {rid: store.read_arrays(rd / "fig1.h5", "basestate", rid) for rid in table["run_id"]}
+        figs.append(("fig1", base_shapes_figure(table, arrays)))
+    if (rd / "fig2.h5").exists():
+        _, runs = _read_runs(rd / "fig2.h5")
+        figs.append(("fig2", period_shapes_figure(runs)))
+    if (rd / "fig3.h5").exists():
+        table, _ = store.read_table(rd / "fig3.h5", "basestate")
+        arrays = {rid: store.read_arrays(rd / "fig3.h5", "basestate", rid) for rid in table["run_id"]}
+        figs.append(("fig3", static_shapes_figure(table, arrays)))
+    if (rd / "fig4.h5").exists():
+        _, runs = _read_runs(rd / "fig4.h5")
+        if runs:
+            figs.append(("fig4", energy_exchange_figure(runs[0][1], runs[0][0])))
+    crit = sorted(rd.glob("fig5a*.h5"))
+    if crit:
+        figs.append(("fig5", paper_critical_figure(crit, [rd / "fig5b.h5"])))
+    freq = [p for p in sorted(rd.glob("fig6*.h5")) if p.stem not in ("fig6-dtcheck", "fig6-onset")]
+    if freq:
+        tables = [t for _, t in _tables(freq, "frequency")]
+        figs.append(("fig6", paper_frequency_figure(tables)))
+    if (rd / "fig6-onset.h5").exists():
+        tables = [t for _, t in _tables([rd / "fig6-onset.h5"], "frequency")]
+        figs.append(("fig6-onset", onset_frequency_figure(tables[0])))
+    written = []
+    for name, fig in figs:
+        target = outdir / f"{name}.png"
+        fig.savefig(target, dpi=110, metadata={"Software": f"rodsweep {__version__}"})
+        written.append(target)
+    return written
+
+
+def onset_frequency_figure(table: dict):
+    """Frequency (FFT where periodic, else 1 / zero-crossing period) against F - F_onset_est
+    near onset, per series; the not-periodic rows are marked with open symbols."""
+    fig, (ax,) = _figure()
+    name = next(c for c in FREQ_COLUMNS if c in table)
+    ok = np.flatnonzero(_done(table))
+    for n, key in enumerate(dict.fromkeys(_series_key(table, i) for i in ok)):
+        sel = np.array([i for i in ok if _series_key(table, i) == key])
+        sel = sel[np.argsort(table["F"][sel])]
+        f = np.where(table["quality"][sel] == "periodic", table[name][sel], 1.0 / table["period_zc"][sel])
+        per = table["quality"][sel] == "periodic"
+        ax.plot(table["F"][sel][per], f[per], "o-", color=f"C{n}", label=f"{key} (periodic)")
+        ax.plot(table["F"][sel][~per], f[~per], "o", mfc="none", color=f"C{n}", label=f"{key} (other)")
+    ax.set(xlabel="F (N/m)", ylabel="frequency (Hz)", title="frequency near onset")
+    ax.legend(fontsize="x-small")
+    return fig
+
+
+def _paper_ok(make) -> bool:
+    try:
+        make()
+        return True
+    except (ValueError, KeyError, IndexError):
+        return False
+
+
+def _oscillates(traj: dict) -> bool:
+    """True when the s = 0.75 L signal of a run has at least 3 full periods of visible size."""
+    try:
+        y = _signal(traj)
+    except (KeyError, IndexError, TypeError):
+        return False
+    tail = np.asarray(y)[len(y) // 2:]
+    return bool(np.ptp(tail) > 1e-3 and _crossing_times(traj["t"], y).size >= 4)
+
+
 def plot_results(path: str | Path, outdir: str | Path) -> list[Path]:
     """Write the figures the file's groups allow into ``outdir``; returns the PNG paths."""
     path, outdir = Path(path), Path(outdir)
@@ -172,11 +603,20 @@ def plot_results(path: str | Path, outdir: str | Path) -> list[Path]:
         table, _ = store.read_table(path, study)
         if study == "critical" and "F_cr" in table:
             figures.append(("critical-Fcr-vs-slack", critical_figure(table)))
+            if "E_B0" in table and np.isfinite(np.asarray(table["E_B0"], float)).any() \
+                    and np.isfinite(np.asarray(table["slack"], float)).any():
+                figures.append(("critical-EB0-vs-slack", critical_energy_figure(table)))
         elif study == "frequency" and any(c in table for c in FREQ_COLUMNS):
             figures.append(("frequency-vs-F", frequency_figure(table)))
+            if _paper_ok(lambda: paper_frequency_figure([table])):
+                figures.append(("frequency-paper", paper_frequency_figure([table])))
         elif study == "basestate":
             arrays = {rid: store.read_arrays(path, study, rid) for rid in table["run_id"]}
             figures.append(("basestate", basestate_figure(table, arrays)))
+            done = _done(table)
+            if "F" in table and len(set(np.asarray(table["F"], float)[done])) > 1 \
+                    and len(set(table["bc"][done])) == 1:
+                figures.append(("static-shapes-vs-F", static_shapes_figure(table, arrays)))
         elif study == "simulate":
             flat = store.read_arrays(path, study)
             if "t" in flat:
@@ -185,6 +625,14 @@ def plot_results(path: str | Path, outdir: str | Path) -> list[Path]:
                 traj = store.read_arrays(path, study, rid)
                 if "t" in traj:
                     figures.append((f"simulate-{rid}", simulate_figure(traj, _series_key(table, i))))
+            _, runs = _read_runs(path, study)
+            runs = [r for r in runs if _oscillates(r[1])]
+            if runs and all(k in runs[0][1] for k in ("x", "y")):
+                figures.append(("shapes-over-period", period_shapes_figure(runs)))
+                for n, (label, traj) in enumerate(runs):
+                    if all(k in traj for k in ("E_B", "E_K", "W_F", "D", "points")):
+                        suffix = "" if len(runs) == 1 else f"-{n}"
+                        figures.append((f"energy-exchange{suffix}", energy_exchange_figure(traj, label)))
     if figures:
         outdir.mkdir(parents=True, exist_ok=True)
     from rodsweep import __version__  # noqa: PLC0415

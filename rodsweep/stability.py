@@ -110,7 +110,7 @@ def onset(scene: Scene, base_u: np.ndarray, *, F_max: float, rtol: float = 1e-5,
     T = scene.rod.time_scale
     tol_rate = 1e-7 / T
     ds = max(F_max / scene.rod.force_scale / n_scan, 0.05)
-    branch = static_branch(scene, base_u, F_max=F_max, ds=ds, max_ds=ds)
+    branch = static_branch(scene, base_u, F_max=F_max, ds=ds, max_ds=ds, stop_at_fold=True)
     evals = 0
     linear_drag = scene.drag == "stokes"
 

@@ -108,3 +108,16 @@ def test_run_point_row():
     assert row["F_cr_lo"] <= row["F_cr"] <= row["F_cr_hi"]
     assert row["F_cr_norm"] == pytest.approx(row["F_cr"] / FS)
     assert row["linear_drag"] == 0 and "no drag term" in row["evidence"]
+
+
+def test_downward_sweep_hysteresis():
+    """Supercritical Hopf (cantilever, [S]): flapping stops where it starts (within the step of
+    the downward sweep). PF at a fold: flapping, once started, persists below F_cr."""
+    sc = paper_scene("cantilever", drag="stokes", perturbation=Perturbation(1e-3, 0.5))
+    th = bisect_threshold(sc, base_state(sc, 40).u, solver=Solver(n_elements=40),
+                          bracket=(1.0, 20.0), F_max=40.0, rtol=0.01, downward=True)
+    assert th.F_off_lo < th.F_cr <= th.F_off * 1.04
+    sc = paper_scene("PF", slack=0.3, drag="morrison", perturbation=Perturbation(1e-3, 0.5))
+    th = bisect_threshold(sc, base_state(sc, 40).u, solver=Solver(n_elements=40),
+                          bracket=(1.0, 20.0), F_max=40.0, rtol=0.01, downward=True)
+    assert th.onset == "fold" and th.F_off < 0.97 * th.F_cr

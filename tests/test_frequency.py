@@ -40,3 +40,19 @@ def test_no_oscillation_below_onset_is_flagged():
                     {"solver": {"n_elements": 30, "t_end": 40.0, "t_max": 80.0},
                      "perturbation": {"amplitude": 1e-3, "duration": 0.5}})
     assert row["quality"] != "periodic" and row["frequency_hz"] != row["frequency_hz"]
+
+
+def test_power_law_fit_recovers_a_known_exponent():
+    """power_laws groups a frequency table by curve and fits each in log-log."""
+    import numpy as np
+
+    from rodsweep.frequency import power_laws
+    F = np.array([10.0, 20.0, 40.0, 80.0] * 2)
+    table = {"bc": np.array(["FF"] * 4 + ["cantilever"] * 4), "direction": np.array([""] * 8),
+             "slack": np.array([0.3] * 4 + [np.nan] * 4), "drag": np.array(["morrison"] * 8),
+             "F": F, "quality": np.array(["periodic"] * 8),
+             "frequency_hz": np.r_[0.1 * F[:4] ** (5 / 6), 0.2 * F[4:] ** (4 / 3)]}
+    rows = power_laws(table, F_min=15.0)
+    assert len(rows) == 2 and rows[0]["n"] == 3
+    assert rows[0]["exponent"] == pytest.approx(5 / 6, rel=1e-9)
+    assert rows[1]["exponent"] == pytest.approx(4 / 3, rel=1e-9) and rows[1]["slack"] is None
