@@ -38,16 +38,31 @@ def test_natural_frequencies_within_half_percent(bc, betas):
         assert w[k] == pytest.approx(b**2 * OMEGA0, rel=5e-3)
 
 
+def _peak(t, y, f_lo, f_hi):
+    """Frequency (rad/s) of the largest spectral peak of y in [f_lo, f_hi] rad/s: Hann window,
+    zero padding, parabolic interpolation of the log magnitude."""
+    n = 1 << 20
+    Y = np.log(np.abs(np.fft.rfft((y - y.mean()) * np.hanning(len(y)), n)) + 1e-300)
+    w = 2 * np.pi * np.fft.rfftfreq(n, t[1] - t[0])
+    band = np.nonzero((w >= f_lo) & (w <= f_hi))[0]
+    k = band[np.argmax(Y[band])]
+    d = 0.5 * (Y[k - 1] - Y[k + 1]) / (Y[k - 1] - 2 * Y[k] + Y[k + 1])
+    return w[k] + d * (w[1] - w[0])
+
+
 def test_cantilever_free_vibration_in_time_domain():
-    """The tip of a cantilever released from a small bend oscillates at beta_1 = 1.8751."""
+    """The tip of a cantilever released from a small bend vibrates at beta_1 L = 1.8751 and
+    beta_2 L = 4.6941 (time integration, FFT). Rods held at both ends at distance L cannot move
+    at finite amplitude when inextensible, so their modes are checked on the linearization."""
     sc = paper_scene("cantilever")
-    tr = integrate(sc, _bent(sc, 50, 1e-3), solver=Solver(n_elements=50, dt=0.01, rho_inf=1.0),
-                   t_end=95.0, save_dt=0.01)
-    y = tr.y[:, -1] - tr.y[:, -1].mean()
-    up = np.nonzero((y[:-1] < 0) & (y[1:] >= 0))[0]
-    tc = tr.t[up] - y[up] * (tr.t[up + 1] - tr.t[up]) / (y[up + 1] - y[up])
-    period = np.mean(np.diff(tc))
-    assert 2 * math.pi / period == pytest.approx(1.8751**2 * OMEGA0, rel=5e-3)
+    s = (np.arange(50) + 0.5) / 50
+    st = rest_state(from_angles(sc, 1e-4 * (s * (2 - s) + 0.5 * np.sin(3 * np.pi * s / 2))))
+    tr = integrate(sc, st, solver=Solver(n_elements=50, dt=0.005, rho_inf=1.0),
+                   t_end=200.0, save_dt=0.01)
+    y = tr.y[:, -1]
+    w1, w2 = 1.8751**2 * OMEGA0, 4.6941**2 * OMEGA0
+    assert _peak(tr.t, y, 0.5 * w1, 1.5 * w1) == pytest.approx(w1, rel=5e-3)
+    assert _peak(tr.t, y, 0.7 * w2, 1.3 * w2) == pytest.approx(w2, rel=5e-3)
 
 
 # ---------------------------------------------------------------- convergence orders
