@@ -97,7 +97,7 @@ def _run(expected: str | None, config: Path, out, jobs, backend, scheduler, resu
     raise typer.Exit(summary.exit_code)
 
 
-@app.command(epilog="Example: rodsweep critical configs/critical-small.yaml -j 2 -o crit.h5")
+@app.command(epilog="Example: rodsweep critical configs/quickstart.yaml -j 2 -o crit.h5")
 def critical(config: ConfigArg, out: OutOpt = None, jobs: JobsOpt = 2,
              backend: BackendOpt = Backend.loky, scheduler: SchedulerOpt = None,
              resume: ResumeOpt = False, quiet: QuietOpt = False):
@@ -105,7 +105,7 @@ def critical(config: ConfigArg, out: OutOpt = None, jobs: JobsOpt = 2,
     _run("critical", config, out, jobs, backend, scheduler, resume, quiet)
 
 
-@app.command(epilog="Example: rodsweep frequency configs/frequency-small.yaml -j 2 -o freq.h5")
+@app.command(epilog="Example: rodsweep frequency configs/smoke-frequency.yaml -j 2 -o freq.h5")
 def frequency(config: ConfigArg, out: OutOpt = None, jobs: JobsOpt = 2,
               backend: BackendOpt = Backend.loky, scheduler: SchedulerOpt = None,
               resume: ResumeOpt = False, quiet: QuietOpt = False):
@@ -113,7 +113,7 @@ def frequency(config: ConfigArg, out: OutOpt = None, jobs: JobsOpt = 2,
     _run("frequency", config, out, jobs, backend, scheduler, resume, quiet)
 
 
-@app.command(epilog="Example: rodsweep simulate configs/simulate-small.yaml -o run.h5")
+@app.command(epilog="Example: rodsweep simulate configs/paper/fig4.yaml -o run.h5")
 def simulate(config: ConfigArg, out: OutOpt = None, jobs: JobsOpt = 2,
              backend: BackendOpt = Backend.loky, scheduler: SchedulerOpt = None,
              resume: ResumeOpt = False, quiet: QuietOpt = False):
@@ -121,7 +121,7 @@ def simulate(config: ConfigArg, out: OutOpt = None, jobs: JobsOpt = 2,
     _run("simulate", config, out, jobs, backend, scheduler, resume, quiet)
 
 
-@app.command(epilog="Example: rodsweep basestate configs/basestate-small.yaml -o base.h5")
+@app.command(epilog="Example: rodsweep basestate configs/paper/fig1.yaml -o base.h5")
 def basestate(config: ConfigArg, out: OutOpt = None, jobs: JobsOpt = 2,
               backend: BackendOpt = Backend.loky, scheduler: SchedulerOpt = None,
               resume: ResumeOpt = False, quiet: QuietOpt = False):

@@ -18,7 +18,7 @@ from rodsweep.cli import app
 from rodsweep.studies import AXIS_COLUMNS, RUN_ID_COLUMN, STATUS_COLUMNS, Column
 
 runner = CliRunner()
-COMMANDS = ["critical", "frequency", "simulate", "basestate", "run", "plot", "export"]
+COMMANDS = ["critical", "frequency", "simulate", "basestate", "run", "plot", "export", "fit"]
 
 
 @pytest.mark.parametrize("command", COMMANDS)
@@ -26,7 +26,7 @@ def test_help_is_complete(command):
     result = runner.invoke(app, [command, "--help"], env={"TERMINAL_WIDTH": "200"})
     assert result.exit_code == 0
     assert "Example: rodsweep " in result.stdout
-    expected = {"plot": ["--out"], "export": ["--format", "--study"]}.get(
+    expected = {"plot": ["--out"], "export": ["--format", "--study"], "fit": ["--F-min", "--F-max"]}.get(
         command, ["--out", "--jobs", "--resume", "--quiet", "--backend", "--scheduler"])
     for option in expected:
         assert option in result.stdout, option
