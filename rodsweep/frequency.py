@@ -4,7 +4,9 @@
 has folded), kicks it with the scene's perturbation, integrates ``t_end``, and looks for a
 steady oscillation of the transverse position y of the material point s = 0.75 L (not a
 symmetry point of any scene): :func:`rodsweep.observables.steady_state_start` (per-cycle
-amplitude and period within 1% over the last 4 cycles). Until the signal is steady the run is
+amplitude and period within 1% over the last 4 cycles) or, where harmonics make the cycles
+ambiguous, two consecutive windows with the same FFT frequency (0.2%) and amplitude (1%); see
+:func:`_steady_start`. Until the signal is steady the run is
 extended by ``t_end`` at a time up to ``t_max``. The frequency is then measured by
 :func:`rodsweep.observables.frequency_fft` over the steady part (at most the last ``window``
 seconds; the paper used 40 s), cross-checked by the mean zero-crossing period, and the
@@ -92,14 +94,15 @@ def measure(scene: Scene, base_u: np.ndarray, *, solver: Solver, t_end: float = 
             raise RuntimeError(tr.message)
         data = _concat(trs)
         t, y = data["t"], data["y"][:, j]
-        ss = obs.steady_state_start(t, y)
-        if ss.settled and (t[-1] - ss.t_start) >= min(window, 0.5 * (t[-1] - t[0])) or st.t >= t_max:
+        t_start = _steady_start(t, y, window)
+        if math.isfinite(t_start) and (t[-1] - t_start) >= min(window, 0.5 * (t[-1] - t[0])) \
+                or st.t >= t_max:
             break
-    t0 = ss.t_start if ss.settled else t[-1] - min(window, 0.5 * (t[-1] - t[0]))
-    t0 = max(t0, t[-1] - window)
+    settled = math.isfinite(t_start)
+    t0 = max(t_start if settled else t[-1] - min(window, 0.5 * (t[-1] - t[0])), t[-1] - window)
     sel = t >= t0
     est = obs.frequency_fft(t[sel], y[sel])
-    quality = est.quality if ss.settled else ("not-steady" if est.quality == "periodic" else est.quality)
+    quality = est.quality if settled else ("not-steady" if est.quality == "periodic" else est.quality)
     zc = obs.zero_crossing_period(t[sel], y[sel])
     P_F = P_D = float("nan")
     if quality == "periodic" and zc.n_periods >= 1:
@@ -108,8 +111,28 @@ def measure(scene: Scene, base_u: np.ndarray, *, solver: Solver, t_end: float = 
         a, b = tc[0], tc[-1]
         P_F = (np.interp(b, t, data["W_F"]) - np.interp(a, t, data["W_F"])) / (b - a)
         P_D = (np.interp(b, t, data["D"]) - np.interp(a, t, data["D"])) / (b - a)
-    return FrequencyResult(est, quality, zc.mean_period, ss.t_start if ss.settled else float("nan"),
+    return FrequencyResult(est, quality, zc.mean_period, t_start,
                            float(P_F), float(P_D), data, start)
+
+
+def _steady_start(t, y, window) -> float:
+    """Start of the steady oscillation, NaN if none yet: the per-cycle criterion of
+    :func:`rodsweep.observables.steady_state_start`, or, for signals whose harmonics make cycle
+    splitting ambiguous, two consecutive windows (each min(window, span/3) long) that are both
+    periodic with frequencies within 0.2% and amplitudes within 1% of each other."""
+    ss = obs.steady_state_start(t, y)
+    if ss.settled:
+        return float(ss.t_start)
+    w = min(window, (t[-1] - t[0]) / 3)
+    a = (t >= t[-1] - 2 * w) & (t < t[-1] - w)
+    b = t >= t[-1] - w
+    if a.sum() < 16 or b.sum() < 16:
+        return float("nan")
+    ea, eb = obs.frequency_fft(t[a], y[a]), obs.frequency_fft(t[b], y[b])
+    if ea.quality == eb.quality == "periodic" and abs(ea.freq_hz / eb.freq_hz - 1) < 2e-3 \
+            and abs(ea.amplitude / eb.amplitude - 1) < 1e-2:
+        return float(t[a][0])
+    return float("nan")
 
 
 def _crossings(t, y):
