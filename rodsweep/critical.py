@@ -25,6 +25,7 @@ sigma_tol = 0.002 / T with T = sqrt(m L^4 / EI) (4e-4 1/s for Table 1).
 
 from __future__ import annotations
 
+import json
 import math
 import time
 from dataclasses import dataclass, field
@@ -256,7 +257,6 @@ def _downward(scene, ev_hi, *, solver, t_end, t_max, save_dt, runs, factor=0.97,
 
 def run_point(point: dict, settings: dict) -> dict:
     """One row of the ``critical`` study (see COLUMNS)."""
-    import json
     scene = scene_from_point({**point, "F": 0.0}, settings)
     solver = solver_from_settings(settings)
     force, sv = settings.get("force", {}), settings.get("solver", {})

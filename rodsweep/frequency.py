@@ -47,7 +47,8 @@ COLUMNS = (
 
 @dataclass
 class FrequencyResult:
-    """A measured limit cycle (SI units); ``trajectory`` holds the whole run."""
+    """A measured limit cycle (SI units); ``trajectory`` is a dict of the whole run's saved
+    channels (t, x, y, theta, tension, E_B, E_K, W_F, D, W_pert, points; see Trajectory)."""
 
     estimate: obs.FrequencyEstimate
     quality: str
