@@ -4,16 +4,20 @@ where flapping stops (F_off, hysteresis).
 
 Classification of one run (:func:`classify`). The run starts from the static state under F when
 it exists (else from the F = 0 base state: the static branch has folded), is kicked by the
-scene's perturbation pulse, and is integrated in chunks of ``t_end`` up to ``t_max``. The
-signal is the transverse displacement a(t) of the material point s = 0.75 L from its start.
+scene's perturbation pulse, and is integrated in chunks of ``t_end`` up to ``t_max``. Two
+signals: the transverse displacement a(t) of the material point s = 0.75 L from its start, and
+the RMS displacement d(t) of all nodes from their start (a global measure, in which the beats
+of neutral modes that fool a single point largely cancel).
 
-* small motion (max |a| over the last quarter < 0.02 L): the envelope growth rate sigma of a is
+* small motion (max |a| over the last quarter < 0.02 L): the envelope growth rate sigma of d is
   fitted (:func:`rodsweep.observables.growth_rate`) over the whole run after the pulse;
   *flapping* when sigma - 3 stderr > sigma_tol and the envelope has grown 4-fold since the first
   window (a beat between two neutral modes can mimic clean growth for tens of seconds, never a
   4-fold one), or at ``t_max`` when the growth is still significant with r^2 > 0.9;
   *stable* when sigma + 3 stderr < sigma_tol; else the run is extended (doubled); at ``t_max``
-  a rate below sigma_tol without 4-fold growth is *stable*, anything else *undecided*;
+  a run without clean growth is *stable* when its rate is below sigma_tol or its envelope did
+  not double (growth slower than ln 2 / t_max is below what the run can resolve: neutral modes
+  of undamped linearizations, none and Morrison drag, beat but do not grow), else *undecided*;
 * a run whose Newton iteration fails after the motion has grown beyond 0.02 L is *flapping*
   (unbounded growth, e.g. without drag); one that fails earlier is *failed* (undecided);
 * large motion: *flapping* when the rod keeps moving (the peak speed over the last window is at
@@ -96,7 +100,8 @@ def classify(scene: Scene, u_start: np.ndarray, *, solver: Solver, t_end: float,
     j = _point_index(N)
     st = state if state is not None else rest_state(u_start)
     y_ref = st.u[5 * j + 1]
-    ts, ys, vs = [], [], []
+    x0, y0 = st.u[0:5 * N:5], st.u[1:5 * N:5]
+    ts, ys, vs, ds = [], [], [], []
     t_goal = st.t + t_end
     first = True
     while True:
@@ -105,6 +110,7 @@ def classify(scene: Scene, u_start: np.ndarray, *, solver: Solver, t_end: float,
         ts.append(tr.t[sl])
         ys.append(tr.y[sl, j] - y_ref)
         vs.append(np.sqrt(np.maximum(2 * tr.E_K[sl] / (scene.rod.m * L), 0.0)))
+        ds.append(np.sqrt(np.mean((tr.x[sl, :N] - x0) ** 2 + (tr.y[sl, :N] - y0) ** 2, axis=1)))
         first = False
         st = tr.final
         t_run = st.t - (ts[0][0])
@@ -137,11 +143,12 @@ def classify(scene: Scene, u_start: np.ndarray, *, solver: Solver, t_end: float,
                 ev.verdict = "undecided"
         else:
             keep = t >= t[0] + scene.perturbation.duration + 1.0
-            if keep.sum() > 20 and np.abs(a[keep]).max() > 0:
-                g = obs.growth_rate(t[keep], a[keep])
+            d = np.concatenate(ds)
+            if keep.sum() > 20 and d[keep].max() > 0:
+                g = obs.growth_rate(t[keep], d[keep])
                 ev.growth_rate = g.rate
                 err = 3 * g.rate_stderr if math.isfinite(g.rate_stderr) else np.inf
-                tk, ak = t[keep], np.abs(a[keep])
+                tk, ak = t[keep], d[keep]
                 a_first = ak[tk <= tk[0] + min(W, 0.25 * (tk[-1] - tk[0]))].max()
                 factor = float(ak[tk >= tk[-1] - W].max() / a_first) if a_first > 0 else np.inf
                 growing = g.rate - err > sig_tol
@@ -151,7 +158,8 @@ def classify(scene: Scene, u_start: np.ndarray, *, solver: Solver, t_end: float,
                 elif g.rate + err < sig_tol:
                     ev.verdict = "stable"
                 elif at_max:
-                    ev.verdict = "stable" if (g.rate < sig_tol and factor < GROWTH_FACTOR) else "undecided"
+                    # no clean growth by t_max: stable when the envelope did not even double
+                    ev.verdict = "stable" if (g.rate < sig_tol or factor < 2.0) else "undecided"
             else:
                 ev.verdict = "stable"   # the perturbation left no trace at all
         if ev.verdict != "undecided" or at_max:
@@ -186,7 +194,9 @@ def bisect_threshold(scene: Scene, base_u: np.ndarray, *, solver: Solver, bracke
                      downward: bool = False) -> Threshold:
     """F_cr by bisection on F over classified time integrations, expanding ``bracket`` when it
     does not straddle the threshold (down by halves to bracket[0]/64, up by doubling to F_max).
-    An undecided run stops the bisection with status "undecided" and the bracket so far."""
+    When the run at a midpoint is undecided, the point a quarter of the way up is tried
+    instead; a second undecided run stops the bisection with status "undecided" and the
+    bracket so far (every run, undecided ones included, is kept as evidence)."""
     branch = static_branch(scene, base_u, F_max=F_max, stop_at_fold=True)
     runs: list[RunEvidence] = []
 
@@ -222,6 +232,10 @@ def bisect_threshold(scene: Scene, base_u: np.ndarray, *, solver: Solver, bracke
     while status == "ok" and hi - lo > rtol * hi:
         mid = 0.5 * (lo + hi)
         ev = run(mid)
+        if ev.verdict not in ("flapping", "stable"):
+            # no verdict at the midpoint: probe a quarter of the way up instead, then give up
+            mid = lo + 0.25 * (hi - lo)
+            ev = run(mid)
         if ev.verdict == "flapping":
             hi, ev_hi = mid, ev
         elif ev.verdict == "stable":
@@ -230,7 +244,9 @@ def bisect_threshold(scene: Scene, base_u: np.ndarray, *, solver: Solver, bracke
             status = "undecided"
     kind = "undecided" if status != "ok" else (
         "fold" if ev_hi.start == "base-at-F0" and ev_lo.start == "base-under-F" else "hopf")
-    th = Threshold(0.5 * (lo + hi), lo, hi, kind, ev_hi.omega if kind == "hopf" else float("nan"),
+    # an undecided bisection reports its bracket, not a number inside it
+    F_cr = 0.5 * (lo + hi) if status == "ok" else float("nan")
+    th = Threshold(F_cr, lo, hi, kind, ev_hi.omega if kind == "hopf" else float("nan"),
                    F_max, runs, status)
     if downward and ev_hi.verdict == "flapping":
         th.F_off, th.F_off_lo = _downward(scene, ev_hi, solver=solver, t_end=t_end,

@@ -97,3 +97,23 @@ perturbation: {amplitude: 1.0e-2}
         assert np.abs(resid).max() < 5e-3 * g["W_F"][-1]
         assert g["points"].shape[1:] == (3, 2)
         assert g["t"].attrs["units"] == "s"
+
+
+def test_physics_results_do_not_depend_on_jobs(tmp_path):
+    text = """
+study: critical
+sweep: {bc: [FF, PF], slack: 0.2, drag: morrison, method: [linear, bisection]}
+force: {bracket: [2.0, 16.0], F_max: 30.0, rtol: 0.02}
+solver: {n_elements: 20, t_end: 20.0, t_max: 80.0}
+"""
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(text)
+    tables = []
+    for jobs in ("1", "2"):
+        out = tmp_path / f"j{jobs}.h5"
+        res = runner.invoke(app, ["critical", str(cfg), "-o", str(out), "-j", jobs, "-q"])
+        assert res.exit_code == 0, res.stdout + res.stderr
+        tables.append(store.read_table(out)[0])
+    for name in ("run_id", "F_cr", "F_cr_lo", "F_cr_hi", "onset", "n_runs", "evidence"):
+        assert list(tables[0][name]) == list(tables[1][name]), name
+    assert set(tables[0]["onset"]) == {"fold"}
