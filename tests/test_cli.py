@@ -117,3 +117,17 @@ solver: {n_elements: 20, t_end: 20.0, t_max: 80.0}
     for name in ("run_id", "F_cr", "F_cr_lo", "F_cr_hi", "onset", "n_runs", "evidence"):
         assert list(tables[0][name]) == list(tables[1][name]), name
     assert set(tables[0]["onset"]) == {"fold"}
+
+
+def test_basestate_beyond_the_fold_is_a_failed_point_with_a_reason(tmp_path):
+    """PF pushed P->F past its fold (about 9.2 N/m at slack 0.3) has no static state: that point
+    fails with the fold in its message, the others are done, exit code 3."""
+    cfg = tmp_path / "b.yaml"
+    cfg.write_text("study: basestate\nsweep: {bc: PF, slack: 0.3, F: [5.0, 15.0]}\n"
+                   "solver: {n_elements: 30}\n")
+    out = tmp_path / "b.h5"
+    res = runner.invoke(app, ["basestate", str(cfg), "-o", str(out), "-j", "1", "-q"])
+    assert res.exit_code == 3
+    t, _ = store.read_table(out)
+    assert list(t["status"]) == ["done", "failed"]
+    assert "folds at F = 9." in t["message"][1]
