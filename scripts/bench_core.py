@@ -2,8 +2,9 @@
 
 1. Kernel costs vs N = 25..400 on the production scene (FF, slack 0.3, F = 20 N/m, Morrison,
    a state 2 s into the motion from rest at the F = 0 base state): microseconds per step of
-   rod2d.run (the production loop: step + powers + bookkeeping), per Newton iteration, per
-   assemble and per rod2d.band_solve (numba loops calling the kernels, no Python overhead), and
+   rod2d.run (the production loop: step + velocity projection + powers + bookkeeping), per
+   Newton iteration, per assemble, per rod2d.band_solve and per rod2d.project_velocity (the
+   post-step projection onto the constraint tangent space; numba loops calling the kernels, no Python overhead), and
    in the same run one LAPACK banded solve of the same matrix (scipy.linalg.lapack.dgbsv,
    kl = ku = 5, n = 5N + 2; its f2py call overhead is measured at n = 12 and reported).
 2. The 40 s FF run at N = 100 at dt = 0.01 and at the largest dt of the work-precision grid
@@ -73,6 +74,12 @@ def _solve_loop(B0, R0, Bw, Rw, n, reps):
 
 
 @njit(cache=True)
+def _project_loop(u, v, p, c, B, R, reps):
+    for _ in range(reps):
+        K.project_velocity(u, v, p, c, B, R)
+
+
+@njit(cache=True)
 def _copy_loop(B0, R0, Bw, Rw, reps):
     for _ in range(reps):
         Bw[:, :] = B0
@@ -133,6 +140,9 @@ def kernel_costs(N, reps_target=0.25):
     Bw, Rw = np.empty_like(B0), np.empty_like(R0)
     t_sol = best_time(lambda: _solve_loop(B0, R0, Bw, Rw, n, reps), 3) / reps
     t_cpy = best_time(lambda: _copy_loop(B0, R0, Bw, Rw, reps), 3) / reps
+    # the velocity projection done after every step (one banded solve of size 2N)
+    vp, Bp, Rp = st.v.copy(), np.empty((n, K.BW)), np.empty(n)
+    t_proj = best_time(lambda: _project_loop(st.u, vp, p, c, Bp, Rp, reps), 3) / reps
     # LAPACK on the same matrix
     ab = to_lapack(B0, n)
     lu, piv, x_lapack, info = lapack.dgbsv(K.KL, K.KU, ab, R0)
@@ -147,7 +157,7 @@ def kernel_costs(N, reps_target=0.25):
     return {"N": N, "n": n, "status": status, "steps": ns, "iterations": its,
             "iters_per_step": its / ns, "us_step": 1e6 * w / ns, "us_iteration": 1e6 * w / its,
             "us_assemble": 1e6 * t_asm, "us_band_solve": 1e6 * (t_sol - t_cpy),
-            "us_band_copy": 1e6 * t_cpy, "us_lapack_dgbsv": 1e6 * t_lap, "us_solve_banded": 1e6 * t_sb,
+            "us_band_copy": 1e6 * t_cpy, "us_project_velocity": 1e6 * t_proj, "us_lapack_dgbsv": 1e6 * t_lap, "us_solve_banded": 1e6 * t_sb,
             "lapack_vs_own_rel_diff": agree, "lapack_info": int(info)}
 
 
@@ -287,7 +297,7 @@ def main(argv=None):
         kern.append(r)
         print(f"N={N:4d}: {r['us_step']:8.1f} us/step {r['us_iteration']:7.1f} us/iter "
               f"({r['iters_per_step']:.2f} it/step)  assemble {r['us_assemble']:6.1f}  band_solve "
-              f"{r['us_band_solve']:6.1f}  dgbsv {r['us_lapack_dgbsv']:6.1f}  solve_banded "
+              f"{r['us_band_solve']:6.1f}  project {r['us_project_velocity']:6.1f}  dgbsv {r['us_lapack_dgbsv']:6.1f}  solve_banded "
               f"{r['us_solve_banded']:6.1f} us")
     ovh = lapack_overhead()
     for r in kern:
@@ -297,7 +307,8 @@ def main(argv=None):
         r["iteration_over_dgbsv_net"] = r["us_iteration"] / max(r["us_lapack_dgbsv"] - ovh, 1e-9)
     big = [r for r in kern if r["N"] >= 50] or kern
     expo = {k: loglog_slope([r["N"] for r in big], [r[k] for r in big])
-            for k in ("us_step", "us_iteration", "us_assemble", "us_band_solve", "us_lapack_dgbsv")}
+            for k in ("us_step", "us_iteration", "us_assemble", "us_band_solve", "us_project_velocity",
+                      "us_lapack_dgbsv")}
     print(f"dgbsv call overhead (n = 12): {ovh:.1f} us; exponents (N >= 50): {expo}")
     dt1, dt1_note = dt_1pct()
     runs = [run40(0.01, 1 if args.quick else 3)]
@@ -307,12 +318,21 @@ def main(argv=None):
         print(f"40 s FF run N=100 dt={r['dt']}: {r['wall_s']:.3f} s ({r['status']}, {r['steps']} steps, "
               f"{r['iterations'] / r['steps']:.2f} it/step)")
     sc = ff_scene()
+    from rodsweep.base_state import static_branch
+    eq100 = base_state(sc, 100).u
+    t0 = time.perf_counter()
+    br = static_branch(sc, eq100, F_max=sc.F, stop_at_fold=True)
+    u_f = state_at_force(sc, eq100, sc.F, branch=br)
+    t_branch = time.perf_counter() - t0
     t0 = time.perf_counter()
     res = measure(sc, base_state(sc, 100).u, solver=Solver(n_elements=100, dt=dt1), t_end=40.0, t_max=400.0)
     freq = {"N": 100, "dt": dt1, "wall_s": time.perf_counter() - t0, "freq_hz": res.estimate.freq_hz,
-            "quality": res.quality, "t_total": float(res.trajectory["t"][-1])}
+            "quality": res.quality, "t_total": float(res.trajectory["t"][-1]),
+            "static_branch_s": t_branch, "branch_folds": list(br.folds),
+            "start": "base-under-F" if u_f is not None else "base-at-F0"}
     print(f"frequency point FF N=100 dt={dt1}: {freq['wall_s']:.2f} s, f = {freq['freq_hz']:.5f} Hz "
-          f"({freq['quality']}, {freq['t_total']:.0f} s simulated)")
+          f"({freq['quality']}, {freq['t_total']:.0f} s simulated; static branch + state_at_force "
+          f"{t_branch:.2f} s, folds {freq['branch_folds']}, start {freq['start']})")
     lin = []
     for name, scn, F_max in (("cantilever none", paper_scene("cantilever", drag="none"), 5.0),
                              ("FF s=0.3 morrison", paper_scene("FF", slack=0.3, drag="morrison"), 30.0)):
@@ -361,6 +381,7 @@ def main(argv=None):
           f"numba {out['provenance']['numba']}, scipy {out['provenance']['scipy']})\n\n",
           "## Kernel costs (FF s=0.3 F=20 [M], dt=0.01, rho_inf=0.8; microseconds)\n\n",
           md_table(kern, ["N", "n", "us_step", "iters_per_step", "us_iteration", "us_assemble", "us_band_solve",
+                          "us_project_velocity",
                           "us_lapack_dgbsv", "us_solve_banded", "step_over_dgbsv", "iteration_over_dgbsv",
                           "band_solve_over_dgbsv"], {"iters_per_step": ".2f", "step_over_dgbsv": ".2f",
                                                      "iteration_over_dgbsv": ".2f", "band_solve_over_dgbsv": ".2f"}),

@@ -201,6 +201,8 @@ def plot(results, Ns, n_rho, name="work_precision.png"):
                 ax.loglog([d[0]["wall_s"]], [d[0]["rel_error"]], "*", ms=16, mfc="none", mec="r",
                           label="defaults N=50 dt=0.01 rho=0.8")
         ax.axhline(0.01, color="grey", lw=0.8, ls=":")
+        from matplotlib.ticker import NullFormatter
+        ax.xaxis.set_minor_formatter(NullFormatter())   # minor labels overlap on short ranges
         ax.set_title(title, fontsize=10)
         ax.set_xlabel("wall time per point (s)")
         ax.set_ylabel("relative error vs reference")
