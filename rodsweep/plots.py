@@ -314,7 +314,7 @@ def base_shapes_figure(table: dict, arrays: dict[str, dict]):
         if L:
             shape.plot([0, L], [0, 0], "k--", lw=0.8, label="L_ee/L = 1")
         shape.set(aspect="equal", xlabel="x (m)", ylabel="y (m)", title=f"{bc} base states")
-        shape.legend(fontsize="x-small", ncols=2)
+        tension.legend(fontsize="x-small", ncols=2)
         tension.set(xlabel="s (m)", ylabel="tension f_3 (N)", title=f"{bc}: tension along the rod")
     return fig
 
@@ -347,10 +347,11 @@ def paper_critical_figure(critical_paths, basestate_paths=()):
     linear method, open markers with bracket error bars for bisection, per drag law and
     n_elements (from the file's resolved settings); cantilever levels dashed; (b) E_B of the
     base state against slack (basestate files, and E_B0 of the critical files)."""
-    fig, (a, b) = _figure(2, width=5.6, height=4.4)
+    fig, (a, b) = _figure(2, width=6.4, height=4.6)
     markers = {"morrison": "o", "stokes": "s", "none": "^"}
     colors = {"FF": "C0", "PF": "C1", "cantilever": "k"}
     seen_cant = set()
+    cant_text: list[str] = []
     for path, table in _tables(critical_paths, "critical"):
         N = _n_elements(path)
         ok = np.flatnonzero(_done(table) & np.isfinite(table["F_cr"]))
@@ -366,8 +367,7 @@ def paper_critical_figure(critical_paths, basestate_paths=()):
                     seen_cant.add(key)
                     a.axhline(table["F_cr"][sel][0], color="0.5", ls="--" if method == "linear" else ":",
                               lw=0.8)
-                    a.annotate(f"cantilever [{drag}] {method}: {table['F_cr'][sel][0]:.3g}",
-                               (0.05, table["F_cr"][sel][0]), fontsize="xx-small", color="0.4")
+                    cant_text.append(f"[{drag}] {method}: {table['F_cr'][sel][0]:.3g}")
                 continue
             sl = table["slack"][sel]
             order = np.argsort(sl)
@@ -383,8 +383,12 @@ def paper_critical_figure(critical_paths, basestate_paths=()):
                 a.errorbar(sl[order], F, yerr=np.where(np.isfinite(yerr), yerr, 0), ls="none",
                            marker=markers.get(drag, "x"), mfc="none", ms=8 if N == 50 else 11,
                            color=c, capsize=2, label=lab)
+    if cant_text:
+        a.text(0.98, 0.04, "cantilever (dashed/dotted levels), N/m:\n" + "\n".join(cant_text),
+               transform=a.transAxes, ha="right", va="bottom", fontsize="xx-small", color="0.3",
+               bbox={"fc": "white", "ec": "0.8"})
     a.set(xlabel="slack 1 - L_ee/L", ylabel="F_cr (N/m)", title="(a) critical follower force")
-    a.legend(fontsize="xx-small", ncols=1)
+    a.legend(fontsize="xx-small", ncols=1, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     for path, table in _tables(basestate_paths, "basestate"):
         N = _n_elements(path)
         ok = np.flatnonzero(_done(table) & np.isfinite(table["E_B"]))
@@ -423,25 +427,29 @@ def _n_elements(path) -> int | None:
         return None
 
 
-def frequency_series(tables) -> dict[str, dict]:
+def frequency_series(tables, min_amplitude: float = 0.01) -> dict[str, dict]:
     """Merge frequency tables into series keyed ``"bc, slack s"`` (the cantilever has none):
     each {F, f, quality, F_onset}: F_onset is the smallest F of the series whose row is
-    periodic (an upper estimate of the onset on the F grid)."""
+    periodic (an upper estimate of the onset on the F grid). Rows whose ``amplitude`` is not
+    above ``min_amplitude`` (m) are marked ``at-rest`` whatever their quality (a rod at rest
+    under an undamped linearization can ring at 1e-6 m and pass the periodicity test)."""
     name = None
     series: dict[str, dict] = {}
     for table in tables:
         name = next((c for c in FREQ_COLUMNS if c in table), None)
         if name is None:
             continue
+        amp = np.asarray(table["amplitude"], float) if "amplitude" in table else None
         for i in np.flatnonzero(_done(table)):
             sl = table["slack"][i]
+            at_rest = amp is not None and not amp[i] > min_amplitude
             key = table["bc"][i] + (f", slack {sl:g}" if np.isfinite(sl) else "")
             if table["direction"][i] == "away-from-fixed":
                 key += " (F->P)"
             s = series.setdefault(key, {"F": [], "f": [], "quality": []})
             s["F"].append(float(table["F"][i]))
             s["f"].append(float(table[name][i]))
-            s["quality"].append(str(table["quality"][i]))
+            s["quality"].append("at-rest" if at_rest else str(table["quality"][i]))
     for s in series.values():
         order = np.argsort(s["F"])
         for k in ("F", "f", "quality"):
@@ -518,6 +526,22 @@ def _read_runs(path, study="simulate"):
     return table, runs
 
 
+def settling_figure(runs: list[tuple[str, dict]]):
+    """Transverse position of s = 0.75 L against t per run (does the motion die out?) and the
+    last shape of each run (equal aspect)."""
+    fig, (sig, shape) = _figure(2, width=5.4, height=4.0)
+    for n, (label, traj) in enumerate(runs):
+        sig.plot(traj["t"], _signal(traj), lw=0.8, color=f"C{n}", label=label)
+        if "x" in traj:
+            shape.plot(traj["x"][-1], traj["y"][-1], color=f"C{n}", label=f"{label}, t = {traj['t'][-1]:g} s")
+            shape.plot(traj["x"][0], traj["y"][0], color=f"C{n}", ls=":", lw=0.8)
+    sig.set(xlabel="t (s)", ylabel="y(s = 0.75 L) (m)", title="signal")
+    sig.legend(fontsize="x-small")
+    shape.set(aspect="equal", xlabel="x (m)", ylabel="y (m)", title="last shapes (dotted: start)")
+    shape.legend(fontsize="x-small")
+    return fig
+
+
 def paper_figures(results_dir: str | Path, outdir: str | Path) -> list[Path]:
     """The paper's figures fig1 .. fig6 (docs/paper.md) from the HDF5 files that
     ``scripts/reproduce_paper.sh`` writes into ``results_dir`` (fig1.h5, fig2.h5, ...). Figures
@@ -541,10 +565,15 @@ def paper_figures(results_dir: str | Path, outdir: str | Path) -> list[Path]:
         _, runs = _read_runs(rd / "fig4.h5")
         if runs:
             figs.append(("fig4", energy_exchange_figure(runs[0][1], runs[0][0])))
-    crit = sorted(rd.glob("fig5a*.h5"))
+    if (rd / "fig3-reverse-sim.h5").exists():
+        _, runs = _read_runs(rd / "fig3-reverse-sim.h5")
+        if runs:
+            figs.append(("fig3-reverse-sim", settling_figure(runs)))
+    crit = [rd / f"{n}.h5" for n in ("fig5a", "fig5a-drag", "fig5a-cantilever", "fig5a-reverse",
+                                     "fig5a-n25", "fig5a-n100") if (rd / f"{n}.h5").exists()]
     if crit:
         figs.append(("fig5", paper_critical_figure(crit, [rd / "fig5b.h5"])))
-    freq = [p for p in sorted(rd.glob("fig6*.h5")) if p.stem not in ("fig6-dtcheck", "fig6-onset")]
+    freq = [rd / f"{n}.h5" for n in ("fig6", "fig6-high", "fig6-cantilever") if (rd / f"{n}.h5").exists()]
     if freq:
         tables = [t for _, t in _tables(freq, "frequency")]
         figs.append(("fig6", paper_frequency_figure(tables)))
@@ -569,10 +598,12 @@ def onset_frequency_figure(table: dict):
         sel = np.array([i for i in ok if _series_key(table, i) == key])
         sel = sel[np.argsort(table["F"][sel])]
         f = np.where(table["quality"][sel] == "periodic", table[name][sel], 1.0 / table["period_zc"][sel])
-        per = table["quality"][sel] == "periodic"
+        per = (table["quality"][sel] == "periodic") & (table["amplitude"][sel] > 0.01)
+        f = np.where(table["amplitude"][sel] > 0.01, f, 0.0)
         ax.plot(table["F"][sel][per], f[per], "o-", color=f"C{n}", label=f"{key} (periodic)")
         ax.plot(table["F"][sel][~per], f[~per], "o", mfc="none", color=f"C{n}", label=f"{key} (other)")
-    ax.set(xlabel="F (N/m)", ylabel="frequency (Hz)", title="frequency near onset")
+    ax.set(xlabel="F (N/m)", ylabel="frequency (Hz)",
+           title="frequency near onset (0 = at rest: amplitude < 1 cm)")
     ax.legend(fontsize="x-small")
     return fig
 

@@ -1,0 +1,6 @@
+# quick variant of ../fig5a-drag.yaml (linear method only)
+study: critical
+sweep: {bc: [FF, PF], direction: towards-fixed, slack: [0.05, 0.3, 0.5], drag: [none, stokes], method: linear}
+force: {bracket: [0.5, 40.0], F_max: 60.0}
+solver: {n_elements: 30}
+output: {path: fig5a-drag.h5}
