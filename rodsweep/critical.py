@@ -20,9 +20,12 @@ of neutral modes that fool a single point largely cancel).
   of undamped linearizations, none and Morrison drag, beat but do not grow), else *undecided*;
 * a run whose Newton iteration fails after the motion has grown beyond 0.02 L is *flapping*
   (unbounded growth, e.g. without drag); one that fails earlier is *failed* (undecided);
-* large motion: *flapping* when the rod keeps moving (the peak speed over the last window is at
-  least half that of the window before and above 1e-6 L/T), *stable* when it has come to rest
-  (on another static state), else extended, and *undecided* at ``t_max``.
+* large motion: *flapping* when the rod keeps moving: the peak speed over the last window is at
+  least half that of the window before and the speed envelope over the second half of the run
+  is not significantly decaying (rate + 3 stderr >= -sigma_tol; a snap-through to another
+  static state can decay slowly for hundreds of seconds); *stable* when it has come to rest
+  (speed < 1e-6 L/T) or, at ``t_max``, is still significantly decaying; else extended, and
+  *undecided* at ``t_max``.
 
 sigma_tol = 0.002 / T with T = sqrt(m L^4 / EI) (4e-4 1/s for Table 1).
 """
@@ -134,13 +137,16 @@ def classify(scene: Scene, u_start: np.ndarray, *, solver: Solver, t_end: float,
         if amp > A_BIG or np.abs(a).max() / L > 5 * A_BIG:
             v_late = float(v[late].max())
             v_prev = float(v[prev].max()) if prev.any() else np.inf
+            half = t >= 0.5 * (t[0] + t[-1])
+            gv = obs.growth_rate(t[half], v[half]) if half.sum() > 20 else None
+            decaying = gv is not None and gv.rate + 3 * gv.rate_stderr < -sig_tol
             if v_late < v_floor:
                 ev.verdict = "stable"
-            elif v_late >= 0.5 * v_prev and prev.any():
+            elif prev.any() and v_late >= 0.5 * v_prev and not decaying:
                 ev.verdict = "flapping"
                 ev.omega = _omega(t[late], a[late])
             elif at_max:
-                ev.verdict = "undecided"
+                ev.verdict = "stable" if decaying else "undecided"
         else:
             keep = t >= t[0] + scene.perturbation.duration + 1.0
             d = np.concatenate(ds)

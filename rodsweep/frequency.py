@@ -26,6 +26,9 @@ from rodsweep.integrate import Solver, integrate, rest_state, solver_from_settin
 from rodsweep.scene import Scene, scene_from_point
 
 SIGNAL_S = 0.75
+#: an oscillation of the signal point smaller than this fraction of L is not flapping: the kicked
+#: base state of a stable scene rings at ~1e-7 L (flapping amplitudes are ~0.1 L)
+MIN_AMPLITUDE = 1e-3
 
 COLUMNS = (
     ("frequency_hz", "f8", "Hz", "flapping frequency (FFT)"),
@@ -104,6 +107,8 @@ def measure(scene: Scene, base_u: np.ndarray, *, solver: Solver, t_end: float = 
     sel = t >= t0
     est = obs.frequency_fft(t[sel], y[sel])
     quality = est.quality if settled else ("not-steady" if est.quality == "periodic" else est.quality)
+    if quality == "periodic" and est.amplitude < MIN_AMPLITUDE * scene.rod.L:
+        quality = "not-oscillating"   # a static state ringing at the size of its perturbation
     zc = obs.zero_crossing_period(t[sel], y[sel])
     P_F = P_D = float("nan")
     if quality == "periodic" and zc.n_periods >= 1:

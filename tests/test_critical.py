@@ -112,7 +112,8 @@ def test_run_point_row():
 
 def test_downward_sweep_hysteresis():
     """Supercritical Hopf (cantilever, [S]): flapping stops where it starts (within the step of
-    the downward sweep). PF at a fold: flapping, once started, persists below F_cr."""
+    the downward sweep). PF at a fold: flapping, once started, persists below the largest force
+    at which the base state was found stable."""
     sc = paper_scene("cantilever", drag="stokes", perturbation=Perturbation(1e-3, 0.5))
     th = bisect_threshold(sc, base_state(sc, 40).u, solver=Solver(n_elements=40),
                           bracket=(1.0, 20.0), F_max=40.0, rtol=0.01, downward=True)
@@ -120,4 +121,5 @@ def test_downward_sweep_hysteresis():
     sc = paper_scene("PF", slack=0.3, drag="morrison", perturbation=Perturbation(1e-3, 0.5))
     th = bisect_threshold(sc, base_state(sc, 40).u, solver=Solver(n_elements=40),
                           bracket=(1.0, 20.0), F_max=40.0, rtol=0.01, downward=True)
-    assert th.onset == "fold" and th.F_off < 0.97 * th.F_cr
+    # bistable window: flapping persists at a force where the rest state was found stable
+    assert th.onset == "fold" and th.F_off_lo < th.F_off < th.F_lo
