@@ -102,7 +102,10 @@ def onset(scene: Scene, base_u: np.ndarray, *, F_max: float, rtol: float = 1e-5,
       a complex rightmost pair makes it a Hopf point (``omega`` = its imaginary part), a real one
       a divergence (a branch point of the static problem without a turning point);
     * otherwise the first turning point of the branch: a fold, located by re-running the
-      continuation through it with steps 30x finer and a quadratic fit of F along arclength.
+      continuation through it with steps 30x, then 900x finer and a quadratic fit of F along
+      arclength. A fold is the loss of the base state; what follows it (flapping, or a jump to
+      another static state, as for PF pushed F->P at slack 0.5) only a time integration can
+      tell: run ``method: bisection`` beside it.
 
     Neutral modes of undamped rods sit on the imaginary axis; real parts below 1e-7 / T
     (T = sqrt(m L^4/EI)) count as zero.
