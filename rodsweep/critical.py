@@ -249,12 +249,13 @@ def bisect_threshold(scene: Scene, base_u: np.ndarray, *, solver: Solver, bracke
         else:
             status = "undecided"
     kind = "undecided" if status != "ok" else (
-        "fold" if ev_hi.start == "base-at-F0" and ev_lo.start == "base-under-F" else "hopf")
+        "fold" if ev_hi.start.startswith("base-at-F0") and ev_lo.start == "base-under-F"
+        else "hopf")
     # an undecided bisection reports its bracket, not a number inside it
     F_cr = 0.5 * (lo + hi) if status == "ok" else float("nan")
     th = Threshold(F_cr, lo, hi, kind, ev_hi.omega if kind == "hopf" else float("nan"),
                    F_max, runs, status)
-    if downward and ev_hi.verdict == "flapping":
+    if downward and ev_hi.verdict == "flapping" and ev_hi.final is not None:
         th.F_off, th.F_off_lo = _downward(scene, ev_hi, solver=solver, t_end=t_end,
                                           t_max=t_max, save_dt=save_dt, runs=runs)
     return th
