@@ -11,7 +11,6 @@ the linearization carries no drag and the Hopf threshold is the undamped one.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np

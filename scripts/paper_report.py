@@ -31,7 +31,7 @@ def table(path: Path, study: str):
 
 
 def n_elements(path: Path):
-    from rodsweep.plots import _n_elements  # noqa: PLC0415
+    from rodsweep.paper_figures import _n_elements  # noqa: PLC0415
     return _n_elements(path)
 
 
@@ -357,7 +357,7 @@ def frequency_section(rd: Path, out: list[str]):
             f50 = float(s["f"][np.isclose(s["F"], t["F"][i])][0]) if s is not None and np.isclose(s["F"], t["F"][i]).any() else float("nan")
             out.append(f"- {key}, F = {t['F'][i]:g}: f = {fmt(t['frequency_hz'][i], 6)} Hz vs {fmt(f50, 6)} Hz at N = 50 "
                        f"({fmt(100 * (t['frequency_hz'][i] / f50 - 1), 3)} %)")
-        t100 = t
+
     t = table(rd / "fig6-n100.h5", "frequency")
     if t is not None:
         for bc in ("cantilever", "PF"):

@@ -7,7 +7,7 @@
 #            --figs DIR (PNG/CSV; default docs/paper or docs/paper/quick), --plots-only
 #
 # Runs one study at a time (each with --jobs workers), writes one HDF5 file per study file,
-# then draws the figures from those files alone (rodsweep.plots.paper_figures) and writes the
+# then draws the figures from those files alone (rodsweep.paper_figures.paper_figures) and writes the
 # numbers of the report (scripts/paper_report.py). Prints the run time of each study and the total.
 set -uo pipefail
 cd "$(dirname "$0")/.."
@@ -54,8 +54,8 @@ fi
 t1=$(date +%s)
 python - "$OUT" "$FIGS" <<'PY'
 import sys
-from rodsweep import plots
-for p in plots.paper_figures(sys.argv[1], sys.argv[2]):
+from rodsweep.paper_figures import paper_figures
+for p in paper_figures(sys.argv[1], sys.argv[2]):
     print("wrote", p)
 PY
 python scripts/paper_report.py "$OUT" --csv "$FIGS" --md "$FIGS/report.md" > /dev/null

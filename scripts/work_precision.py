@@ -37,7 +37,6 @@ sys.path.insert(0, __file__.rsplit("/", 1)[0])
 from _common import (figure, md_table, provenance, richardson, save_fig, write_json,  # noqa: E402
                      write_md)
 
-from rodsweep import observables as obs  # noqa: E402
 from rodsweep.base_state import base_state, state_at_force  # noqa: E402
 from rodsweep.critical import bisect_threshold  # noqa: E402
 from rodsweep.frequency import measure  # noqa: E402
