@@ -24,20 +24,8 @@ from pydantic import (BaseModel, BeforeValidator, ConfigDict, Discriminator, Fie
                       Tag, ValidationError, field_validator, model_validator)
 
 from rodsweep import studies
+from rodsweep.names import BC_ALIASES, DIRECTION_ALIASES, DRAG_NAMES, METHOD_NAMES
 
-#: user names -> canonical (mirrors rodsweep.scene.BC_ALIASES)
-BC_ALIASES = {
-    "cantilever": "cantilever", "clamped-free": "cantilever", "CF": "cantilever",
-    "FF": "FF", "clamped-clamped": "FF", "CC": "FF",
-    "PF": "PF", "clamped-pinned": "PF", "CP": "PF",
-}
-#: user names -> canonical (the aliases of rodsweep.scene.DIRECTION_ALIASES)
-DIRECTION_ALIASES = {
-    "towards-fixed": "towards-fixed", "P-to-F": "towards-fixed", "to0": "towards-fixed",
-    "away-from-fixed": "away-from-fixed", "F-to-P": "away-from-fixed", "toL": "away-from-fixed",
-}
-DRAG_NAMES = ("none", "stokes", "morrison")
-METHOD_NAMES = ("linear", "bisection")
 AXIS_DEFAULTS = {"bc": "FF", "direction": "towards-fixed", "slack": 0.3, "drag": "morrison",
                  "F": 20.0, "method": "linear"}
 _TAGS = ("scalar", "list", "range")

@@ -11,7 +11,10 @@ from pathlib import Path
 import numpy as np
 
 from rodsweep import store
-from rodsweep.plots import (FREQ_COLUMNS, _done, _figure, _read_runs, _series_key, _signal, base_shapes_figure, energy_exchange_figure, paper_frequency_figure, period_shapes_figure, static_shapes_figure)
+from rodsweep.plots import (FREQ_COLUMNS, _done, _figure, _read_runs, _series_key, _signal,
+                            arrays_by_run, base_shapes_figure, energy_exchange_figure,
+                            paper_frequency_figure, period_shapes_figure, save_figures,
+                            static_shapes_figure)
 
 
 def _tables(paths, study):
@@ -128,20 +131,19 @@ def paper_figures(results_dir: str | Path, outdir: str | Path) -> list[Path]:
     """The paper's figures fig1 .. fig6 (docs/paper.md) from the HDF5 files that
     ``scripts/reproduce_paper.sh`` writes into ``results_dir`` (fig1.h5, fig2.h5, ...). Figures
     whose files are missing are skipped. Returns the PNG paths."""
-    from rodsweep import __version__  # noqa: PLC0415
     rd, outdir = Path(results_dir), Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     figs = []
     if (rd / "fig1.h5").exists():
         table, _ = store.read_table(rd / "fig1.h5", "basestate")
-        arrays = {rid: store.read_arrays(rd / "fig1.h5", "basestate", rid) for rid in table["run_id"]}
+        arrays = arrays_by_run(rd / "fig1.h5", "basestate", table)
         figs.append(("fig1", base_shapes_figure(table, arrays)))
     if (rd / "fig2.h5").exists():
         _, runs = _read_runs(rd / "fig2.h5")
         figs.append(("fig2", period_shapes_figure(runs)))
     if (rd / "fig3.h5").exists():
         table, _ = store.read_table(rd / "fig3.h5", "basestate")
-        arrays = {rid: store.read_arrays(rd / "fig3.h5", "basestate", rid) for rid in table["run_id"]}
+        arrays = arrays_by_run(rd / "fig3.h5", "basestate", table)
         figs.append(("fig3", static_shapes_figure(table, arrays)))
     if (rd / "fig4.h5").exists():
         _, runs = _read_runs(rd / "fig4.h5")
@@ -162,12 +164,7 @@ def paper_figures(results_dir: str | Path, outdir: str | Path) -> list[Path]:
     if (rd / "fig6-onset.h5").exists():
         tables = [t for _, t in _tables([rd / "fig6-onset.h5"], "frequency")]
         figs.append(("fig6-onset", onset_frequency_figure(tables[0])))
-    written = []
-    for name, fig in figs:
-        target = outdir / f"{name}.png"
-        fig.savefig(target, dpi=110, metadata={"Software": f"rodsweep {__version__}"})
-        written.append(target)
-    return written
+    return save_figures(figs, outdir, dpi=110)
 
 
 def onset_frequency_figure(table: dict):

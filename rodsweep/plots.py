@@ -465,7 +465,7 @@ def plot_results(path: str | Path, outdir: str | Path) -> list[Path]:
             if _paper_ok(lambda: paper_frequency_figure([table])):
                 figures.append(("frequency-paper", paper_frequency_figure([table])))
         elif study == "basestate":
-            arrays = {rid: store.read_arrays(path, study, rid) for rid in table["run_id"]}
+            arrays = arrays_by_run(path, study, table)
             figures.append(("basestate", basestate_figure(table, arrays)))
             done = _done(table)
             if "F" in table and len(set(np.asarray(table["F"], float)[done])) > 1 \
@@ -487,12 +487,24 @@ def plot_results(path: str | Path, outdir: str | Path) -> list[Path]:
                     if all(k in traj for k in ("E_B", "E_K", "W_F", "D", "points")):
                         suffix = "" if len(runs) == 1 else f"-{n}"
                         figures.append((f"energy-exchange{suffix}", energy_exchange_figure(traj, label)))
+    return save_figures(figures, outdir, dpi=120)
+
+
+def save_figures(figures: list[tuple[str, object]], outdir: str | Path, dpi: int = 120) -> list[Path]:
+    """Write (name, Figure) pairs as ``outdir/name.png`` stamped with the rodsweep version;
+    returns the paths (the directory is created only when there is something to write)."""
+    from rodsweep import __version__  # noqa: PLC0415
+    outdir = Path(outdir)
     if figures:
         outdir.mkdir(parents=True, exist_ok=True)
-    from rodsweep import __version__  # noqa: PLC0415
     written = []
     for name, fig in figures:
         target = outdir / f"{name}.png"
-        fig.savefig(target, dpi=120, metadata={"Software": f"rodsweep {__version__}"})
+        fig.savefig(target, dpi=dpi, metadata={"Software": f"rodsweep {__version__}"})
         written.append(target)
     return written
+
+
+def arrays_by_run(path, study: str, table: dict) -> dict[str, dict]:
+    """Per-point arrays of every row of a study's table: run_id -> {name: array}."""
+    return {rid: store.read_arrays(path, study, rid) for rid in table["run_id"]}

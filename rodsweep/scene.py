@@ -26,6 +26,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from rodsweep._kernels import rod2d as K
+from rodsweep.names import BC_ALIASES, DIRECTION_ALIASES
 
 END_KINDS = {"free": K.BC_FREE, "pinned": K.BC_PINNED, "clamped": K.BC_CLAMPED}
 DRAG_LAWS = {"none": K.DRAG_NONE, "stokes": K.DRAG_STOKES, "morrison": K.DRAG_MORRISON}
@@ -33,16 +34,9 @@ DIRECTIONS = ("to0", "toL")
 
 #: paper scenes: name -> (kind at end 0, kind at end L); aliases map onto these names
 BC_SCENES = {"cantilever": ("clamped", "free"), "FF": ("clamped", "clamped"), "PF": ("clamped", "pinned")}
-BC_ALIASES = {
-    "cantilever": "cantilever", "clamped-free": "cantilever", "CF": "cantilever",
-    "FF": "FF", "clamped-clamped": "FF", "CC": "FF",
-    "PF": "PF", "clamped-pinned": "PF", "CP": "PF",
-}
-#: user direction names -> end the force points towards (end 0 is the clamp in paper scenes)
-DIRECTION_ALIASES = {
-    "towards-fixed": "to0", "P-to-F": "to0", "to0": "to0",
-    "away-from-fixed": "toL", "F-to-P": "toL", "toL": "toL",
-}
+#: user direction names -> the end the force points towards (end 0 is the clamp in paper scenes)
+DIRECTION_TO_END = {name: ("to0" if canon == "towards-fixed" else "toL")
+                    for name, canon in DIRECTION_ALIASES.items()}
 
 
 def _positive(name: str, value: float) -> float:
@@ -230,7 +224,7 @@ def paper_scene(bc: str, *, slack: float = 0.0, F: float = 0.0, direction: str =
     elif not (0.0 <= slack < 1.0):
         raise ValueError(f"slack must lie in [0, 1) (got {slack!r})")
     return Scene(rod=rod, end0=End(kind0), endL=End(kindL, x=rod.L * (1.0 - slack)), F=float(F),
-                 direction=DIRECTION_ALIASES[direction], drag=drag,
+                 direction=DIRECTION_TO_END[direction], drag=drag,
                  perturbation=perturbation or Perturbation())
 
 

@@ -156,7 +156,5 @@ def test_cross_field_checks():
 def test_mirrored_scene_names_and_defaults_agree():
     scene = pytest.importorskip("rodsweep.scene")
     assert config.RodModel().model_dump() == vars(scene.Rod())
-    assert set(config.BC_ALIASES) == set(scene.BC_ALIASES)
-    assert {k: scene.BC_ALIASES[k] for k in config.BC_ALIASES} == config.BC_ALIASES
-    assert set(config.DIRECTION_ALIASES) == set(scene.DIRECTION_ALIASES)
     assert set(config.DRAG_NAMES) == set(scene.DRAG_LAWS)
+    assert set(scene.DIRECTION_TO_END.values()) == set(scene.DIRECTIONS)
