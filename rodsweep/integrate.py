@@ -180,7 +180,7 @@ def _material_points(x, y, L, s_points):
     return out
 
 
-def consistent(scene: Scene, state: State, n_elements: int | None = None) -> State:
+def consistent(scene: Scene, state: State) -> State:
     """A copy of ``state`` with accelerations and internal forces consistent with its
     configuration and velocity (needed at the start of a run for second-order accuracy)."""
     st = state.copy()

@@ -55,11 +55,6 @@ OK, NEWTON_FAILED, NOT_FINITE, SINGULAR = 0, 1, 2, 3
 
 
 @njit(cache=True)
-def n_unknowns(N):
-    return 5 * N + 2
-
-
-@njit(cache=True)
 def is_q(k):
     """True for position/angle slots, False for the internal-force slots."""
     return k % 5 < 3
