@@ -3,7 +3,7 @@ states by continuation in slack, and static branches under follower load by pseu
 continuation in F (Keller 1977), which passes turning points and locates folds.
 
 Every solve is Newton on the kernel's residual with ``v = acc = 0``; the Jacobian comes from
-:func:`rodsweep._kernels.rod2d.assemble` (exact, including the non-symmetric follower terms)
+:func:`rodsweep.model.kernels.rod2d.assemble` (exact, including the non-symmetric follower terms)
 and is solved as a sparse matrix (bordered for arclength continuation).
 """
 
@@ -16,7 +16,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from rodsweep._kernels import rod2d as K
+from rodsweep.model.kernels import rod2d as K
 from rodsweep.integrate import from_angles, layout
 from rodsweep.scene import Scene
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from rodsweep._kernels import rod2d as K
+from rodsweep.model.kernels import rod2d as K
 from rodsweep.scene import Scene
 
 STATUS_TEXT = {K.OK: "ok", K.NEWTON_FAILED: "newton-failed", K.NOT_FINITE: "not-finite",

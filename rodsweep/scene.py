@@ -25,7 +25,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from rodsweep._kernels import rod2d as K
+from rodsweep.model.kernels import rod2d as K
 from rodsweep.names import BC_ALIASES, DIRECTION_ALIASES
 
 END_KINDS = {"free": K.BC_FREE, "pinned": K.BC_PINNED, "clamped": K.BC_CLAMPED}
@@ -184,7 +184,7 @@ class Scene:
         return replace(self, **changes)
 
     def kernel_arrays(self, n_elements: int) -> tuple[np.ndarray, np.ndarray]:
-        """Float parameters ``p`` and integer codes ``c`` for :mod:`rodsweep._kernels.rod2d`."""
+        """Float parameters ``p`` and integer codes ``c`` for :mod:`rodsweep.model.kernels.rod2d`."""
         n = int(n_elements)
         if n < 2:
             raise ValueError(f"n_elements must be an integer >= 2 (got {n_elements!r})")

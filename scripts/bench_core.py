@@ -42,7 +42,7 @@ from scipy.linalg import lapack
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
 from _common import PERF, ROOT, best_time, loglog_slope, md_table, provenance, write_json, write_md  # noqa: E402
 
-from rodsweep._kernels import rod2d as K  # noqa: E402
+from rodsweep.model.kernels import rod2d as K  # noqa: E402
 from rodsweep.base_state import base_state, state_at_force  # noqa: E402
 from rodsweep.critical import bisect_threshold  # noqa: E402
 from rodsweep.frequency import measure  # noqa: E402

@@ -42,7 +42,7 @@ from numba import njit
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
 from _common import figure, loglog_slope, md_table, provenance, save_fig, write_json, write_md  # noqa: E402
 
-from rodsweep._kernels import rod2d as K  # noqa: E402
+from rodsweep.model.kernels import rod2d as K  # noqa: E402
 from rodsweep.base_state import base_state  # noqa: E402
 from rodsweep.integrate import Solver, from_angles, integrate, rest_state, warm_up  # noqa: E402
 from rodsweep.scene import paper_scene  # noqa: E402
