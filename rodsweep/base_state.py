@@ -18,7 +18,7 @@ import scipy.sparse.linalg as spla
 
 from rodsweep.model.kernels import rod2d as K
 from rodsweep.integrate import from_angles, layout
-from rodsweep.scene import Scene
+from rodsweep.model.scene import Scene
 
 _NO_PULSE = 1e300   # a time after any perturbation pulse
 
@@ -384,7 +384,7 @@ def run_point(point: dict, settings: dict) -> dict:
     """One row of the ``basestate`` study: the F = 0 base state at the point's slack, continued
     in F to the point's F when F > 0. Arrays: s, x, y, theta, kappa, tension, shear."""
     from rodsweep.integrate import solver_from_settings
-    from rodsweep.scene import scene_from_point
+    from rodsweep.model.scene import scene_from_point
     scene = scene_from_point(point, settings)
     N = solver_from_settings(settings).n_elements
     eq = base_state(scene, N)

@@ -1,7 +1,7 @@
 """Study files: YAML -> frozen, validated :class:`Study`; sweep expansion and run ids.
 
 The complete key reference is ``configs/schema.md``. Loading never imports numba: the rod
-defaults and the name aliases below mirror :mod:`rodsweep.scene` (``tests/test_config.py``
+defaults and the name aliases below mirror :mod:`rodsweep.model.scene` (``tests/test_config.py``
 checks that they agree once the scene module is importable).
 
 Every problem is reported as one line ``FILE:LINE:COL: key.path: message (got VALUE)``, collected
@@ -107,7 +107,7 @@ DEFAULT_N_ELEMENTS = {"basestate": 200}
 
 
 class RodModel(_Model):
-    """Overrides of the paper's Table 1, SI units (mirrors rodsweep.scene.Rod)."""
+    """Overrides of the paper's Table 1, SI units (mirrors rodsweep.model.scene.Rod)."""
 
     L: Pos = 8.0
     d: Pos = 0.0096

@@ -41,7 +41,7 @@ import numpy as np
 from rodsweep import observables as obs
 from rodsweep.base_state import base_state, state_at_force, static_branch
 from rodsweep.integrate import Solver, integrate, rest_state, solver_from_settings
-from rodsweep.scene import Scene, scene_from_point
+from rodsweep.model.scene import Scene, scene_from_point
 from rodsweep.stability import onset as linear_onset
 
 A_BIG = 0.02

@@ -23,7 +23,7 @@ import numpy as np
 from rodsweep import observables as obs
 from rodsweep.base_state import base_state, state_at_force, static_branch
 from rodsweep.integrate import Solver, integrate, rest_state, solver_from_settings
-from rodsweep.scene import Scene, scene_from_point
+from rodsweep.model.scene import Scene, scene_from_point
 
 SIGNAL_S = 0.75
 #: an oscillation of the signal point smaller than this fraction of L is not flapping: the kicked

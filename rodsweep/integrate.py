@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rodsweep.model.kernels import rod2d as K
-from rodsweep.scene import Scene
+from rodsweep.model.scene import Scene
 
 STATUS_TEXT = {K.OK: "ok", K.NEWTON_FAILED: "newton-failed", K.NOT_FINITE: "not-finite",
                K.SINGULAR: "singular"}
@@ -256,7 +256,7 @@ def integrate(scene: Scene, state: State, *, solver: Solver = Solver(), t_end: f
 def warm_up() -> float:
     """Compile (or load from numba's cache) every kernel with the production argument types, in
     the calling process, before workers start. Returns the seconds it took."""
-    from rodsweep.scene import paper_scene
+    from rodsweep.model.scene import paper_scene
     t0 = time.perf_counter()
     sc = paper_scene("cantilever", F=0.1, drag="morrison")
     integrate(sc, straight_state(sc, 4), solver=Solver(n_elements=4), t_end=0.02, save_dt=0.01)
@@ -286,7 +286,7 @@ def run_point(point: dict, settings: dict) -> dict:
     has folded) plus the perturbation, to ``solver.t_end``. Arrays t, E_B, E_K, W_F, D, W_pert,
     x, y, theta, tension, points (see :class:`Trajectory`)."""
     from rodsweep.base_state import base_state, state_at_force
-    from rodsweep.scene import scene_from_point
+    from rodsweep.model.scene import scene_from_point
     scene = scene_from_point(point, settings)
     solver = solver_from_settings(settings)
     out = settings.get("output", {})

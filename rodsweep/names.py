@@ -1,5 +1,5 @@
 """User-facing names of the sweep's categorical axes and their canonical forms, shared by
-:mod:`rodsweep.config` (which must stay light: no numba) and :mod:`rodsweep.scene`."""
+:mod:`rodsweep.config` (which must stay light: no numba) and :mod:`rodsweep.model.scene`."""
 
 #: end conditions of the paper's scenes: user name -> canonical name
 BC_ALIASES = {

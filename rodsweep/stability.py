@@ -18,7 +18,7 @@ import scipy.linalg as sla
 from scipy.optimize import brentq
 
 from rodsweep.base_state import jacobian, newton_static, static_branch
-from rodsweep.scene import Scene
+from rodsweep.model.scene import Scene
 
 
 @dataclass(frozen=True)

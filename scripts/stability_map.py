@@ -45,7 +45,7 @@ from _common import figure, loglog_slope, md_table, provenance, save_fig, write_
 from rodsweep.model.kernels import rod2d as K  # noqa: E402
 from rodsweep.base_state import base_state  # noqa: E402
 from rodsweep.integrate import Solver, from_angles, integrate, rest_state, warm_up  # noqa: E402
-from rodsweep.scene import paper_scene  # noqa: E402
+from rodsweep.model.scene import paper_scene  # noqa: E402
 
 T_SIM = 10.0
 MAX_STEPS = 5000

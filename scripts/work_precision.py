@@ -41,7 +41,7 @@ from rodsweep.base_state import base_state, state_at_force  # noqa: E402
 from rodsweep.critical import bisect_threshold  # noqa: E402
 from rodsweep.frequency import measure  # noqa: E402
 from rodsweep.integrate import Solver, integrate, rest_state, warm_up  # noqa: E402
-from rodsweep.scene import Perturbation, paper_scene  # noqa: E402
+from rodsweep.model.scene import Perturbation, paper_scene  # noqa: E402
 from rodsweep.stability import onset, spectrum  # noqa: E402
 
 PERT = Perturbation(1e-3, 0.5)

@@ -12,7 +12,7 @@ from scipy.special import ellipe, ellipk
 from rodsweep.base_state import (BaseStateError, base_state, buckled_state, describe,
                                  static_branch)
 from rodsweep.integrate import Solver, integrate, rest_state
-from rodsweep.scene import Rod, paper_scene
+from rodsweep.model.scene import Rod, paper_scene
 
 ROD = Rod()
 N_DEFAULT = 200   # the basestate study's default resolution (rodsweep.config)

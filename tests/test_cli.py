@@ -11,7 +11,7 @@ from typer.testing import CliRunner
 
 from rodsweep import store
 from rodsweep.cli import app
-from rodsweep.scene import Rod
+from rodsweep.model.scene import Rod
 
 runner = CliRunner()
 ROD = Rod()

@@ -154,7 +154,7 @@ def test_cross_field_checks():
 
 
 def test_mirrored_scene_names_and_defaults_agree():
-    scene = pytest.importorskip("rodsweep.scene")
+    scene = pytest.importorskip("rodsweep.model.scene")
     assert config.RodModel().model_dump() == vars(scene.Rod())
     assert set(config.DRAG_NAMES) == set(scene.DRAG_LAWS)
     assert set(scene.DIRECTION_TO_END.values()) == set(scene.DIRECTIONS)

@@ -8,7 +8,7 @@ import pytest
 from rodsweep.base_state import base_state
 from rodsweep.critical import bisect_threshold, run_point
 from rodsweep.integrate import Solver
-from rodsweep.scene import Perturbation, Rod, paper_scene
+from rodsweep.model.scene import Perturbation, Rod, paper_scene
 from rodsweep.stability import onset
 
 ROD = Rod()

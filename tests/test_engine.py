@@ -9,7 +9,7 @@ import pytest
 from rodsweep.model.kernels import rod2d as K
 from rodsweep.base_state import base_state, jacobian, state_at_force
 from rodsweep.integrate import Solver, from_angles, integrate, rest_state
-from rodsweep.scene import End, Perturbation, Rod, Scene, paper_scene
+from rodsweep.model.scene import End, Perturbation, Rod, Scene, paper_scene
 from rodsweep.stability import spectrum
 
 ROD = Rod()

@@ -6,7 +6,7 @@ import pytest
 from rodsweep.base_state import base_state
 from rodsweep.frequency import measure, run_point
 from rodsweep.integrate import Solver
-from rodsweep.scene import Perturbation, paper_scene
+from rodsweep.model.scene import Perturbation, paper_scene
 
 
 def _measure(bc, slack, F, drag, N=50, dt=0.01):
