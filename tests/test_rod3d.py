@@ -1,0 +1,208 @@
+"""Tests of the 3D rod kernel (rodsweep/model/kernels/rod3d.py) and its Python side, by kind:
+kernel vs a slow NumPy reference and finite differences; reduction to the planar kernel; closed
+forms of the linear spectrum; invariants and power balance; convergence orders by fit."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from rodsweep.model import rod3d as M
+from rodsweep.model.kernels import rod2d as K2
+from rodsweep.model.kernels import rod3d as K
+from rodsweep.model.scene import Perturbation, Rod, paper_scene
+
+ROD = Rod()
+FS = ROD.force_scale
+T = ROD.time_scale
+
+
+# ----------------------------------------------------------------------- NumPy reference
+def qmul(a, b):
+    a0, av = a[..., :1], a[..., 1:]
+    b0, bv = b[..., :1], b[..., 1:]
+    return np.concatenate([a0 * b0 - np.sum(av * bv, -1, keepdims=True),
+                           a0 * bv + b0 * av + np.cross(av, bv)], -1)
+
+
+def conj(a):
+    return a * np.array([1.0, -1.0, -1.0, -1.0])
+
+
+def d3_of(q):
+    """vec(p (0, e_x) conj(p)): the rotated e_x, homogeneous quadratic in p."""
+    ex = np.zeros(q.shape[:-1] + (4,), dtype=q.dtype)
+    ex[..., 1] = 1.0
+    return qmul(qmul(q, ex), conj(q))[..., 1:]
+
+
+def cstep(f, x, eps=1e-30):
+    """Gradient of the real polynomial f at x by complex-step differentiation."""
+    g = np.zeros(x.shape)
+    for k in np.ndindex(x.shape):
+        xc = x.astype(complex)
+        xc[k] += 1j * eps
+        g[k] = f(xc).imag / eps
+    return g
+
+
+def ref_residual(u, v, acc, t, p, c):
+    """Residual of the equations of motion from energies and Lagrange's equations (complex-step
+    gradients), written independently of the kernel."""
+    N, bc0, bcL, drag = (int(x) for x in c[:4])
+    n = u.shape[0]
+    L, h, m, sF, cn, ct = p[:6]
+    Bw, Jw = p[K.P_B:K.P_B + 3], p[K.P_J:K.P_J + 3]
+    r, q, nf = M.positions(u), M.quaternions(u), M.forces(u)
+    rv, qd, qdd, ra = M.positions(v), M.quaternions(v), M.quaternions(acc), M.positions(acc)
+    lam = u[2 + 11 * np.arange(N) + 10]
+    R = np.zeros(n)
+    res_r = np.zeros((N + 1, 3))
+    res_q = np.zeros((N, 4))
+    w = np.full(N + 1, h)
+    w[[0, N]] = h / 2
+    d3 = d3_of(q)
+    pulse = p[K.P_PAMP] * math.sin(math.pi * t / p[K.P_PDUR]) if t < p[K.P_PDUR] else 0.0
+    e = p[K.P_PDIR:K.P_PDIR + 3]
+    for i in range(N + 1):
+        f = np.zeros(3)
+        segs = [j for j in (i - 1, i) if 0 <= j < N]
+        for j in segs:
+            f -= sF * h / 2 * d3[j]
+        if drag:
+            s = sum(d3[j] for j in segs)
+            tt = s / np.linalg.norm(s)
+            vt = rv[i] @ tt
+            vn = rv[i] - vt * tt
+            if drag == 1:
+                f -= w[i] * (cn * vn + ct * vt * tt)
+            else:
+                f -= w[i] * (cn * np.linalg.norm(vn) * vn + ct * abs(vt) * vt * tt)
+        f += w[i] * pulse * (i * h / L) * e
+        nin = nf[i] if i < N else 0.0
+        nout = nf[i - 1] if i > 0 else 0.0
+        res_r[i] = m * w[i] * ra[i] - nin + nout - f
+
+    def V(qq):
+        E = 0.0
+        W = qmul(conj(qq[:-1]), qq[1:])[:, 1:]
+        E = E + (2 / h) * np.sum(Bw * W * W)
+        if bc0 == K.BC_CLAMPED:
+            W0 = qmul(conj(p[K.P_Q0:K.P_Q0 + 4]), qq[0])[1:]
+            E = E + (4 / h) * np.sum(Bw * W0 * W0)
+        if bcL == K.BC_CLAMPED:
+            WL = qmul(conj(qq[-1]), p[K.P_QL:K.P_QL + 4])[1:]
+            E = E + (4 / h) * np.sum(Bw * WL * WL)
+        return E
+
+    def Tq(qq, qv):   # rotational kinetic energy, Omega = 2 vec(conj(p) p')
+        Om = 2 * qmul(conj(qq), qv)[..., 1:]
+        return 0.5 * h * np.sum(Jw * Om * Om)
+
+    res_q += cstep(V, q)
+    # Lagrange: d/dt dT/dqd - dT/dq, dT/dqd = M(q) qd linear in qd; d/dt by the chain rule
+    def Mfun(y):   # M(y) of T = (1/2) x^T M(y) x, by polarization
+        return np.array([[_tq_bilinear(Tq, y, ea, eb) for eb in np.eye(4)] for ea in np.eye(4)])
+
+    for j in range(N):
+        Mq = Mfun(q[j])
+        Mdot = Mfun(q[j] + 1e-30j * qd[j]).imag / 1e-30    # dM/dt along qd (complex step)
+        dTdq = cstep(lambda y: Tq(y, qd[j]), q[j])
+        res_q[j] += Mq @ qdd[j] + Mdot @ qd[j] - dTdq
+        res_q[j] -= cstep(lambda y: h * np.sum(nf[j] * d3_of(y)), q[j])
+        res_q[j] += lam[j] * q[j]
+    for e_, kind, j, k0 in ((0, bc0, 0, 0), (1, bcL, N - 1, n - 2)):
+        if kind == K.BC_HINGE:
+            res_q[j, 1] += u[k0]
+            res_q[j, 2] += u[k0 + 1]
+            R[k0], R[k0 + 1] = q[j, 1], q[j, 2]
+        else:
+            R[k0], R[k0 + 1] = u[k0], u[k0 + 1]
+    for i, kind, o in ((0, bc0, K.P_R0), (N, bcL, K.P_RL)):
+        if kind != K.BC_FREE:
+            res_r[i] = r[i] - p[o:o + 3]
+    nodes = 2 + 11 * np.arange(N + 1)
+    seg = 2 + 11 * np.arange(N)
+    R[nodes[:, None] + np.arange(3)] = res_r
+    R[seg[:, None] + 3 + np.arange(4)] = res_q
+    R[seg[:, None] + 7 + np.arange(3)] = r[1:] - r[:-1] - h * d3
+    R[seg + 10] = 0.5 * (np.sum(q * q, -1) - 1)
+    return R
+
+
+def _tq_bilinear(Tq, y, ea, eb):
+    """ea^T M(y) eb of the quadratic form T(y, x) = (1/2) x^T M(y) x, by polarization."""
+    return 0.5 * (Tq(y, ea + eb) - Tq(y, ea - eb))
+
+
+def _random_case(rng, N, drag, ends, pin, I1=3e-10, I2=5e-10):
+    sc = paper_scene("cantilever", F=3.0, drag=drag)
+    p, c = M.kernel_arrays3d(sc, N, ends=ends, pin=pin, I1=I1, I2=I2,
+                             pert_direction=(0.6, 0.0, 0.8))
+    p[K.P_PAMP], p[K.P_PDUR] = 0.3, 1.0
+    p[K.P_Q0:K.P_Q0 + 4] = rng.normal(size=4)
+    p[K.P_QL:K.P_QL + 4] = rng.normal(size=4)
+    n = K.n_unknowns(N)
+    return p, c, rng.normal(size=n), rng.normal(size=n), rng.normal(size=n)
+
+
+CASES = [(d, e, pin) for d in ("none", "stokes", "morrison")
+         for e, pin in ((("clamped", "free"), "spherical"), (("clamped", "pinned"), "spherical"),
+                        (("pinned", "clamped"), "hinge"), (("free", "free"), "spherical"),
+                        (("clamped", "pinned"), "hinge"))]
+
+
+@pytest.mark.parametrize("drag,ends,pin", CASES)
+def test_residual_matches_numpy_reference(drag, ends, pin):
+    rng = np.random.default_rng(7)
+    N = 4
+    p, c, u, v, acc = _random_case(rng, N, drag, ends, pin)
+    n = u.shape[0]
+    R = np.empty(n)
+    K.assemble(u, v, acc, 0.3, p, c, 1.0, 0.0, 0.0, 0, R, np.empty((n, K.BW)))
+    Rref = ref_residual(u, v, acc, 0.3, p, c)
+    assert np.abs(R - Rref).max() <= 1e-12 * max(1.0, np.abs(Rref).max())
+
+
+def _dense(B, n):
+    A = np.zeros((n, n))
+    for r in range(n):
+        for k in range(K.BW):
+            col = r + k - K.KL
+            if 0 <= col < n:
+                A[r, col] = B[r, k]
+    return A
+
+
+@pytest.mark.parametrize("drag,ends,pin", CASES)
+def test_jacobian_matches_finite_differences(drag, ends, pin):
+    rng = np.random.default_rng(11)
+    N = 4
+    for _ in range(2):
+        p, c, u, v, acc = _random_case(rng, N, drag, ends, pin)
+        n = u.shape[0]
+        qm = M.q_mask(N)
+        for mode, (ck, cv, ca) in ((0, (1, 0, 0)), (0, (0, 1, 0)), (0, (0, 0, 1)), (1, (0, 0, 1))):
+            B = np.empty((n, K.BW))
+            R0 = np.empty(n)
+            K.assemble(u, v, acc, 0.3, p, c, ck, cv, ca, mode, R0, B)
+            A = _dense(B, n)
+            eps = 1e-6 if ck else 1e-4
+            Afd = np.zeros((n, n))
+            for k in range(n):
+                if mode == 1:
+                    var = acc if qm[k] else u
+                else:
+                    var = u if ck else (v if cv else acc)
+                Rp, Rm = np.empty(n), np.empty(n)
+                old = var[k]
+                var[k] = old + eps
+                K.assemble(u, v, acc, 0.3, p, c, ck, cv, ca, mode, Rp, np.empty((n, K.BW)))
+                var[k] = old - eps
+                K.assemble(u, v, acc, 0.3, p, c, ck, cv, ca, mode, Rm, np.empty((n, K.BW)))
+                var[k] = old
+                Afd[:, k] = (Rp - Rm) / (2 * eps)
+            if mode == 0 and not ck:     # multiplier columns carry the weight ck = 0
+                A, Afd = A[:, qm], Afd[:, qm]
+            assert np.abs(A - Afd).max() <= 3e-8 * max(1.0, np.abs(Afd).max())
