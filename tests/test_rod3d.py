@@ -206,3 +206,123 @@ def test_jacobian_matches_finite_differences(drag, ends, pin):
             if mode == 0 and not ck:     # multiplier columns carry the weight ck = 0
                 A, Afd = A[:, qm], Afd[:, qm]
             assert np.abs(A - Afd).max() <= 3e-8 * max(1.0, np.abs(Afd).max())
+
+
+# ----------------------------------------------------------------------- planar reduction
+def _arrays2d(sc, N):
+    """rod2d's p, c of a scene (written out here so the test does not depend on the planar
+    front door)."""
+    r = sc.rod
+    p = np.zeros(K2.P_SIZE)
+    p[K2.P_L], p[K2.P_H], p[K2.P_M], p[K2.P_EI], p[K2.P_RHOI] = r.L, r.L / N, r.m, r.EI, r.rhoI
+    p[K2.P_FS] = sc.sigma * sc.F
+    p[K2.P_CN], p[K2.P_CT] = r.c_n, r.c_t
+    p[K2.P_X0], p[K2.P_Y0], p[K2.P_TH0] = sc.end0.x, sc.end0.y, sc.end0.angle
+    p[K2.P_XL], p[K2.P_YL], p[K2.P_THL] = sc.endL.x, sc.endL.y, sc.endL.angle
+    p[K2.P_PAMP] = sc.perturbation.amplitude * r.force_scale
+    p[K2.P_PDUR] = sc.perturbation.duration
+    codes = {"free": K2.BC_FREE, "pinned": K2.BC_PINNED, "clamped": K2.BC_CLAMPED}
+    c = np.zeros(K2.C_SIZE, dtype=np.int64)
+    c[K2.C_N], c[K2.C_BC0], c[K2.C_BCL] = N, codes[sc.end0.kind], codes[sc.endL.kind]
+    c[K2.C_DRAG] = {"none": 0, "stokes": 1, "morrison": 2}[sc.drag]
+    return p, c
+
+
+def _run2d(sc, u0, N, dt, n_steps, every, rho_inf=0.8):
+    """rod2d trajectory by its step and projection kernels: saved u (n_save, 5N+2), E (n_save)."""
+    p, c = _arrays2d(sc, N)
+    n = u0.shape[0]
+    u, v, acc = u0.copy(), np.zeros(n), np.zeros(n)
+    R, B = np.empty(n), np.empty((n, K2.BW))
+    assert K2.initial_acceleration(u, v, 0.0, p, c, R, B, acc) == K2.OK
+    a = acc.copy()
+    e2 = np.empty(2)
+    out, E = [u.copy()], []
+    K2.energies(u, v, p, c, e2)
+    E.append(e2.sum())
+    t = 0.0
+    for s in range(n_steps):
+        st, _ = K2.step(u, v, a, acc, t, dt, p, c, rho_inf, 1e-10, 12, R, B)
+        assert st == K2.OK
+        K2.project_velocity(u, v, p, c, B, R)
+        t += dt
+        if (s + 1) % every == 0:
+            out.append(u.copy())
+            K2.energies(u, v, p, c, e2)
+            E.append(e2.sum())
+    return np.array(out), np.array(E)
+
+
+def _planar_of(u3):
+    """rod2d vector (x, y, theta, nx, ny) of a planar 3D vector."""
+    N = M.n_elements_of(u3)
+    r, th, nf = M.positions(u3), M.planar_angles(u3), M.forces(u3)
+    u = np.zeros(5 * N + 2)
+    u[0:5 * N:5], u[1:5 * N:5], u[2:5 * N:5] = r[:N, 0], r[:N, 1], th
+    u[3:5 * N:5], u[4:5 * N:5] = nf[:, 0], nf[:, 1]
+    u[5 * N], u[5 * N + 1] = r[N, 0], r[N, 1]
+    return u
+
+
+def buckled_ff(slack, N, **kw):
+    """Planar FF base state by 3D Newton and continuation in slack (steps 0.02) from the first
+    Euler mode theta = a sin(2 pi s/L) (slack ~ a^2/4)."""
+    L = ROD.L
+    h = L / N
+    s = (np.arange(N) + 0.5) / N
+    th = math.sqrt(4 * 0.02) * np.sin(2 * np.pi * s)
+    x = np.concatenate([[0], np.cumsum(h * np.cos(th))])
+    y = np.concatenate([[0], np.cumsum(h * np.sin(th))])
+    q = np.stack([np.cos(th / 2), 0 * th, 0 * th, np.sin(th / 2)], -1)
+    u = M.pack3d(np.stack([x, y, 0 * x], -1), q)
+    for sl in np.append(np.arange(0.02, slack, 0.02), slack):
+        u, ok, _ = M.newton_static3d(paper_scene("FF", slack=sl), u, **kw)
+        assert ok
+    return u
+
+
+def test_embed_planar_round_trip():
+    rng = np.random.default_rng(3)
+    N = 6
+    th = rng.normal(size=N)
+    u2 = np.zeros(5 * N + 2)
+    u2[2:5 * N:5] = th
+    u2[3:5 * N:5], u2[4:5 * N:5] = rng.normal(size=N), rng.normal(size=N)
+    u2[0:5 * N:5] = np.cumsum(np.r_[0, np.cos(th[:-1])])
+    u3 = M.embed_planar(u2, N)
+    d3 = M.directors(u3)[2]
+    assert np.allclose(d3[:, 0], np.cos(th)) and np.allclose(d3[:, 1], np.sin(th))
+    assert np.allclose(_planar_of(u3), u2)
+
+
+@pytest.mark.parametrize("case", ["cantilever", "FF"])
+def test_planar_scene_stays_planar_and_matches_rod2d(case):
+    """Same N, dt, rho_inf and kick: the 3D run stays exactly planar and follows rod2d to the
+    difference of the two bending laws, (2/h) sin(dtheta/2) vs dtheta/h, which is O(h^2):
+    measured max |r3 - r2|/L over 10 s: cantilever (tip amplitude 0.16 L) 8.3e-6 (N = 20) ->
+    2.2e-6 (N = 40), energies 6.1e-5 -> 1.5e-5 relative; FF slack 0.3: 1.2e-3 -> 3.9e-4,
+    energies 7.7e-3 -> 2.1e-3."""
+    diffs = []
+    for N in (20, 40):
+        if case == "cantilever":
+            sc = paper_scene("cantilever", F=20 * FS, drag="morrison",
+                             perturbation=Perturbation(amplitude=30.0, duration=0.5))
+            u3 = M.straight_state3d(sc, N).u
+        else:
+            sc = paper_scene("FF", slack=0.3, F=10 * FS, drag="morrison",
+                             perturbation=Perturbation(amplitude=2.0, duration=0.5))
+            u3 = buckled_ff(0.3, N)
+        tr = M.integrate3d(sc, M.rest_state3d(u3), n_elements=N, dt=0.01, t_end=10.0,
+                           save_dt=0.1, newton_tol=1e-10)
+        assert tr.ok
+        U2, E2 = _run2d(sc, _planar_of(u3), N, 0.01, 1000, 10)
+        r2 = np.stack([U2[:, np.r_[0:5 * N:5, 5 * N]], U2[:, np.r_[1:5 * N:5, 5 * N + 1]]], -1)
+        assert np.abs(tr.r[..., 2]).max() < 1e-10 * ROD.L
+        assert np.abs(M.quaternions(tr.u)[..., 1:3]).max() < 1e-10
+        assert np.abs(M.forces(tr.u)[..., 2]).max() < 1e-10 * np.abs(M.forces(tr.u)).max()
+        dr = np.abs(tr.r[..., :2] - r2).max() / ROD.L
+        dE = np.abs(tr.E_B + tr.E_K - E2).max() / E2.max()
+        diffs.append((dr, dE))
+    (dr1, dE1), (dr2, dE2) = diffs
+    assert dr1 < (3e-5 if case == "cantilever" else 3e-3)
+    assert 2.8 < dr1 / dr2 < 5.0 and 2.8 < dE1 / dE2 < 5.0   # the O(h^2) scheme difference
