@@ -2,7 +2,8 @@
 
 Exit codes: 0 every point done, 3 some points failed, 2 bad input (study file, options, results
 file), 130 interrupted. Progress and per-point messages go to stderr, summaries and exports to
-stdout. Heavy imports (numba, joblib, h5py, matplotlib) happen inside the commands.
+stdout. One command per registered study (:mod:`rodsweep.studies`), generated from the registry;
+matplotlib is imported only when a figure is drawn.
 """
 
 from __future__ import annotations
@@ -17,7 +18,11 @@ from typing import Annotated, Optional
 
 import typer
 
-from rodsweep import __version__
+from rodsweep import __version__, studies, sweep
+from rodsweep.config import ConfigError, load_study
+from rodsweep.store import StoreError, read_table
+from rodsweep.plots import plot_results
+from rodsweep.studies.frequency import power_laws
 
 app = typer.Typer(no_args_is_help=True, add_completion=False,
                   help="Parameter sweeps of a planar elastic rod driven by follower forces.")
@@ -77,10 +82,6 @@ def main(version: Annotated[bool, typer.Option("--version", callback=_version, i
 
 
 def _run(expected: str | None, config: Path, out, jobs, backend, scheduler, resume, quiet):
-    from rodsweep import sweep  # noqa: PLC0415 - keeps `rodsweep --help` light
-    from rodsweep.config import ConfigError, load_study  # noqa: PLC0415
-    from rodsweep.store import StoreError  # noqa: PLC0415
-
     try:
         study = load_study(config)
     except ConfigError as exc:
@@ -97,36 +98,19 @@ def _run(expected: str | None, config: Path, out, jobs, backend, scheduler, resu
     raise typer.Exit(summary.exit_code)
 
 
-@app.command(epilog="Example: rodsweep critical configs/quickstart.yaml -j 2 -o crit.h5")
-def critical(config: ConfigArg, out: OutOpt = None, jobs: JobsOpt = 2,
-             backend: BackendOpt = Backend.loky, scheduler: SchedulerOpt = None,
-             resume: ResumeOpt = False, quiet: QuietOpt = False):
-    """Critical follower force F_cr (N/m) per end condition, slack, direction and drag."""
-    _run("critical", config, out, jobs, backend, scheduler, resume, quiet)
+def _study_command(name: str):
+    def command(config: ConfigArg, out: OutOpt = None, jobs: JobsOpt = 2,
+                backend: BackendOpt = Backend.loky, scheduler: SchedulerOpt = None,
+                resume: ResumeOpt = False, quiet: QuietOpt = False):
+        _run(name, config, out, jobs, backend, scheduler, resume, quiet)
+    command.__name__ = name
+    return command
 
 
-@app.command(epilog="Example: rodsweep frequency configs/smoke-frequency.yaml -j 2 -o freq.h5")
-def frequency(config: ConfigArg, out: OutOpt = None, jobs: JobsOpt = 2,
-              backend: BackendOpt = Backend.loky, scheduler: SchedulerOpt = None,
-              resume: ResumeOpt = False, quiet: QuietOpt = False):
-    """Flapping frequency (Hz) against the follower force F above threshold."""
-    _run("frequency", config, out, jobs, backend, scheduler, resume, quiet)
-
-
-@app.command(epilog="Example: rodsweep simulate configs/paper/fig4.yaml -o run.h5")
-def simulate(config: ConfigArg, out: OutOpt = None, jobs: JobsOpt = 2,
-             backend: BackendOpt = Backend.loky, scheduler: SchedulerOpt = None,
-             resume: ResumeOpt = False, quiet: QuietOpt = False):
-    """Time integration of single scenes: energies, shapes and point trajectories."""
-    _run("simulate", config, out, jobs, backend, scheduler, resume, quiet)
-
-
-@app.command(epilog="Example: rodsweep basestate configs/paper/fig1.yaml -o base.h5")
-def basestate(config: ConfigArg, out: OutOpt = None, jobs: JobsOpt = 2,
-              backend: BackendOpt = Backend.loky, scheduler: SchedulerOpt = None,
-              resume: ResumeOpt = False, quiet: QuietOpt = False):
-    """Pre-stressed equilibrium shapes (x, y, tension along s) and bending energy per slack."""
-    _run("basestate", config, out, jobs, backend, scheduler, resume, quiet)
+for _name in studies.names():
+    _spec = studies.get(_name)
+    app.command(name=_name, help=_spec.help or f"Run a '{_name}' study file.",
+                epilog=f"Example: {_spec.example}" if _spec.example else None)(_study_command(_name))
 
 
 @app.command(epilog="Example: rodsweep run my-study.yaml --backend dask --scheduler tcp://head:8786")
@@ -149,8 +133,6 @@ def export(results: Annotated[Path, typer.Argument(help="HDF5 results file.", sh
            study: Annotated[Optional[str], typer.Option(
                "--study", help="Study group, when the file holds several.")] = None):
     """Print the result table to stdout: CSV (header + rows) or JSON (list of row objects)."""
-    from rodsweep.store import StoreError, read_table  # noqa: PLC0415
-
     try:
         table, _ = read_table(results, study)
     except StoreError as exc:
@@ -173,9 +155,6 @@ def fit(results: Annotated[Path, typer.Argument(help="HDF5 results file of a fre
         F_max: Annotated[float, typer.Option("--F-max", help="Largest F fitted, N/m.")] = math.inf):
     """Fit frequency ~ F^b per end condition, slack and drag over an F range (periodic rows only);
     prints exponent b +- its standard error beside 5/6 (Morrison scaling) and 4/3 (linear drag)."""
-    from rodsweep.frequency import power_laws  # noqa: PLC0415
-    from rodsweep.store import StoreError, read_table  # noqa: PLC0415
-
     try:
         table, _ = read_table(results, "frequency")
     except StoreError as exc:
@@ -197,11 +176,8 @@ def plot(results: Annotated[Path, typer.Argument(help="HDF5 results file.", show
              "--out", "-o", help="Directory for the PNG files. [default: <results stem>-plots]",
              show_default=False)] = None):
     """Draw the figures that the file's study groups allow (PNG, headless)."""
-    from rodsweep.store import StoreError  # noqa: PLC0415
-
     try:
-        from rodsweep import plots  # noqa: PLC0415
-        written = plots.plot_results(results, out or results.with_name(results.stem + "-plots"))
+        written = plot_results(results, out or results.with_name(results.stem + "-plots"))
     except StoreError as exc:
         _fail([str(exc)])
     except ImportError as exc:

@@ -1,12 +1,11 @@
-"""Study files: YAML -> frozen, validated :class:`Study`; sweep expansion and run ids.
+"""Study files: YAML -> a frozen, validated :class:`Study`; sweep expansion and run ids.
 
-The complete key reference is ``configs/schema.md``. Loading never imports numba: the rod
-defaults and the name aliases below mirror :mod:`rodsweep.model.scene` (``tests/test_config.py``
-checks that they agree once the scene module is importable).
+The schema (sections, defaults, limits) is :mod:`rodsweep.schema`; this module reads the YAML,
+maps every validation error back to its place in the file, checks what needs the registry or
+several fields at once, and expands the sweep. The key reference is ``configs/schema.md``.
 
 Every problem is reported as one line ``FILE:LINE:COL: key.path: message (got VALUE)``, collected
-in a :class:`ConfigError`. PyYAML reads YAML 1.1, where ``1e-3`` (no dot) is a *string*: number
-fields therefore accept strings that ``float()`` understands.
+in a :class:`ConfigError`.
 """
 
 from __future__ import annotations
@@ -16,19 +15,14 @@ import itertools
 import json
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Literal, Optional, Union
+from typing import Any
 
-import numpy as np
 import yaml
-from pydantic import (BaseModel, BeforeValidator, ConfigDict, Discriminator, Field, StrictBool,
-                      Tag, ValidationError, field_validator, model_validator)
+from pydantic import BaseModel, ValidationError
 
 from rodsweep import studies
-from rodsweep.names import BC_ALIASES, DIRECTION_ALIASES, DRAG_NAMES, METHOD_NAMES
-
-AXIS_DEFAULTS = {"bc": "FF", "direction": "towards-fixed", "slack": 0.3, "drag": "morrison",
-                 "F": 20.0, "method": "linear"}
-_TAGS = ("scalar", "list", "range")
+from rodsweep.names import BC_ALIASES, DIRECTION_ALIASES
+from rodsweep.schema import AXIS_DEFAULTS, SECTION_MODELS, TAGS, Range, StudyFile, SweepModel
 
 
 class ConfigError(Exception):
@@ -37,164 +31,6 @@ class ConfigError(Exception):
     def __init__(self, problems: list[str]):
         super().__init__("\n".join(problems))
         self.problems = list(problems)
-
-
-def _number(value: Any) -> Any:
-    if isinstance(value, bool):
-        raise ValueError("Input should be a number, not a boolean")
-    if isinstance(value, str):
-        try:
-            return float(value)
-        except ValueError:
-            raise ValueError("Input should be a number") from None
-    return value
-
-
-Num = Annotated[float, BeforeValidator(_number), Field(allow_inf_nan=False)]
-Pos = Annotated[Num, Field(gt=0)]
-NonNeg = Annotated[Num, Field(ge=0)]
-Fraction = Annotated[Num, Field(ge=0, le=1)]
-Slack = Annotated[Num, Field(ge=0, lt=1)]
-Int = Annotated[int, Field(strict=True)]
-BCName = Literal[tuple(BC_ALIASES)]
-DirectionName = Literal[tuple(DIRECTION_ALIASES)]
-DragName = Literal[DRAG_NAMES]
-MethodName = Literal[METHOD_NAMES]
-
-
-class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-
-class _Range(_Model):
-    num: Annotated[Int, Field(ge=1)]
-    spacing: Literal["linear", "log"] = "linear"
-
-    @model_validator(mode="after")
-    def _log_needs_positive(self):
-        if self.spacing == "log" and not (self.start > 0 and self.stop > 0):
-            raise ValueError("spacing: log needs start > 0 and stop > 0")
-        return self
-
-    def values(self) -> list[float]:
-        space = np.geomspace if self.spacing == "log" else np.linspace
-        return [float(f"{v:.12g}") for v in space(self.start, self.stop, self.num)]
-
-
-class SlackRange(_Range):
-    start: Slack
-    stop: Slack
-
-
-class ForceRange(_Range):
-    start: NonNeg
-    stop: NonNeg
-
-
-def _kind(value: Any) -> str:
-    return "list" if isinstance(value, list) else "range" if isinstance(value, dict) else "scalar"
-
-
-def _axis(elem, rng=None):
-    parts = [Annotated[elem, Tag("scalar")], Annotated[list[elem], Field(min_length=1), Tag("list")]]
-    if rng is not None:
-        parts.append(Annotated[rng, Tag("range")])
-        return Optional[Annotated[Union[tuple(parts)], Discriminator(_kind)]]
-    return Optional[Annotated[Union[tuple(parts)], Discriminator(lambda v: _kind(v) if isinstance(v, list) else "scalar")]]
-
-
-DEFAULT_N_ELEMENTS = {"basestate": 200}
-
-
-class RodModel(_Model):
-    """Overrides of the paper's Table 1, SI units (mirrors rodsweep.model.scene.Rod)."""
-
-    L: Pos = 8.0
-    d: Pos = 0.0096
-    m: Pos = 0.2019
-    E: Pos = 68.95e9
-    G: Pos = 27.58e9
-    I: Pos = 4.24e-10
-    I3: Pos = 8.48e-10
-    Cn: NonNeg = 0.1
-    Ct: NonNeg = 0.01
-    rho_f: Pos = 1000.0
-    rotary_inertia: StrictBool = True
-
-
-class SweepModel(_Model):
-    """Sweep axes; ``None`` means the study default. The sweep is their Cartesian product."""
-
-    bc: _axis(BCName) = None
-    direction: _axis(DirectionName) = None
-    slack: _axis(Slack, SlackRange) = None
-    drag: _axis(DragName) = None
-    F: _axis(NonNeg, ForceRange) = None
-    method: _axis(MethodName) = None
-
-
-class ForceModel(_Model):
-    bracket: tuple[NonNeg, NonNeg] = (0.5, 40.0)
-    rtol: Annotated[Num, Field(gt=0, lt=0.5)] = 0.005
-    F_max: Pos = 100.0
-    downward: StrictBool = False
-
-    @field_validator("bracket")
-    @classmethod
-    def _ordered(cls, value):
-        if not value[0] < value[1]:
-            raise ValueError("bracket must be [lo, hi] with lo < hi (N/m)")
-        return value
-
-
-class SolverModel(_Model):
-    #: None: the study's default (basestate 200, which meets 1e-4 against the exact elastica;
-    #: 50 for dynamic studies, the knee of the work-precision chart, docs/performance.md)
-    n_elements: Optional[Annotated[Int, Field(ge=2)]] = None
-    dt: Pos = 0.01
-    rho_inf: Fraction = 0.8
-    t_end: Pos = 40.0
-    t_max: Pos = 400.0
-    newton_tol: Pos = 1e-9
-    max_newton: Annotated[Int, Field(ge=1)] = 12
-
-
-class PerturbationModel(_Model):
-    amplitude: Num = 1e-3
-    duration: Pos = 0.5
-
-
-class OutputModel(_Model):
-    path: Optional[str] = None
-    save_dt: Pos = 0.05
-    points: Annotated[list[Fraction], Field(min_length=1)] = [0.25, 0.5, 0.75]
-    traces: StrictBool = False
-
-
-class StudyFile(_Model):
-    """The whole study file."""
-
-    study: str
-    description: str = ""
-    rod: RodModel = RodModel()
-    sweep: SweepModel = SweepModel()
-    force: ForceModel = ForceModel()
-    solver: SolverModel = SolverModel()
-    perturbation: PerturbationModel = PerturbationModel()
-    output: OutputModel = OutputModel()
-
-    @field_validator("study")
-    @classmethod
-    def _known_study(cls, value):
-        if value not in studies.names():
-            raise ValueError(f"unknown study; allowed: {', '.join(studies.names())}")
-        return value
-
-
-_SECTION_MODELS = {(): StudyFile, ("rod",): RodModel, ("sweep",): SweepModel,
-                   ("force",): ForceModel, ("solver",): SolverModel,
-                   ("perturbation",): PerturbationModel, ("output",): OutputModel,
-                   ("sweep", "slack"): SlackRange, ("sweep", "F"): ForceRange}
 
 
 # --------------------------------------------------------------------------- the loaded study
@@ -240,7 +76,7 @@ class Study:
         for axis in self.spec.point_axes:
             given = getattr(self.model.sweep, axis)
             given = defaults[axis] if given is None else given
-            values = given.values() if isinstance(given, _Range) else given
+            values = given.values() if isinstance(given, Range) else given
             values = values if isinstance(values, list) else [values]
             out[axis] = [_canonical(axis, v) for v in values]
         return out
@@ -251,8 +87,6 @@ class Study:
         sections = {s: getattr(m, s).model_dump(mode="json") for s in
                     ("rod", "force", "solver", "perturbation", "output")}
         sections["output"]["path"] = str(self.output_path())
-        if sections["solver"]["n_elements"] is None:
-            sections["solver"]["n_elements"] = DEFAULT_N_ELEMENTS.get(m.study, 50)
         return sections
 
     def output_path(self) -> Path:
@@ -339,7 +173,11 @@ def parse_study(text: str, source: str = "<string>") -> Study:
 
 def _semantic(study: Study) -> list[dict]:
     """Cross-field checks pydantic cannot express per field, as pydantic-like error dicts."""
-    m, axes = study.model, study.spec.point_axes
+    m = study.model
+    if m.study not in studies.names():
+        return [{"loc": ("study",), "type": "value", "input": m.study,
+                 "msg": f"unknown study; allowed: {', '.join(studies.names())}"}]
+    axes = study.spec.point_axes
     errs = []
     for axis in SweepModel.model_fields:
         value = getattr(m.sweep, axis)
@@ -394,13 +232,13 @@ def _format(root, source: str, err: dict) -> str:
             node = node.value[part]
             mark, path = node.start_mark, path + [part]
             continue
-        if isinstance(part, str) and part not in _TAGS and "[" not in part:
+        if isinstance(part, str) and part not in TAGS and "[" not in part:
             path.append(part)
             break
     msg = err["msg"].removeprefix("Value error, ")
     if err["type"] == "extra_forbidden":
         parent = tuple(p for p in path[:-1] if not isinstance(p, int))
-        model = _SECTION_MODELS.get(parent)
+        model = SECTION_MODELS.get(parent)
         msg = "unknown key" + (f"; allowed: {', '.join(model.model_fields)}" if model else "")
     elif err["type"] == "missing":
         msg = "required key is missing"

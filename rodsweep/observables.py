@@ -17,8 +17,8 @@ Methods (references in the function docstrings):
 * :func:`steady_state_start`: per-cycle amplitude and period compared with the last cycles;
 * :func:`growth_rate`: envelope maxima over windows of about two periods, then a log-linear fit;
 * :func:`power_law_fit`: least squares in log-log coordinates;
-* :func:`cycle_average`, :func:`cumulative_trapezoid`: trapezoid-rule integrals for energy
-  balances.
+* :func:`upward_crossings`, :func:`last_periods`: the one crossing detector that the frequency
+  study and the figures share.
 """
 
 from __future__ import annotations
@@ -30,10 +30,7 @@ import numpy as np
 from scipy import optimize, stats
 
 #: window name -> (function of n returning the window, main-lobe half-width in bins of 1/T)
-WINDOWS = {
-    "hann": (np.hanning, 2.0),
-    "blackman": (np.blackman, 3.0),
-}
+WINDOWS = {"hann": (np.hanning, 2.0)}
 QUALITIES = ("periodic", "not-oscillating", "not-periodic", "too-few-cycles", "transient")
 
 ZERO_PAD = 8              # FFT length = ZERO_PAD * next power of two >= n
@@ -354,6 +351,25 @@ def _envelope_ratio(tau: np.ndarray, x: np.ndarray, f: float, span: float) -> fl
 # ------------------------------------------------------------------------ periods, steady state
 
 
+def upward_crossings(t, y, *, level: float | None = None, hysteresis: float = 0.0) -> np.ndarray:
+    """Times (s) at which ``y`` crosses ``level`` upwards (default: the mean of y), linearly
+    interpolated between samples; ``hysteresis`` is a Schmitt band in units of y (see
+    :func:`_upward_crossings`)."""
+    t, y = _series(t, y, min_len=2)
+    return _upward_crossings(t, y - (y.mean() if level is None else level), hysteresis)
+
+
+def last_periods(t, y, n: int = 1) -> tuple[float, float]:
+    """(t_a, t_b) spanning the last ``n`` full periods of the oscillating signal y(t), from its
+    upward crossings of the mean of its last third; the last third of the record when there are
+    too few crossings."""
+    t, y = _series(t, y, min_len=2)
+    tc = upward_crossings(t, y, level=float(y[2 * len(y) // 3:].mean()))
+    if tc.size >= n + 1:
+        return float(tc[-n - 1]), float(tc[-1])
+    return float(t[2 * len(t) // 3]), float(t[-1])
+
+
 def zero_crossing_period(t, y, *, hysteresis: float = 0.0) -> PeriodEstimate:
     """Mean and standard deviation (ddof=1) of the intervals between upward mean-crossings.
 
@@ -510,50 +526,3 @@ def power_law_fit(x, y) -> PowerLaw:
     fit = stats.linregress(np.log(x[ok]), np.log(y[ok]))
     stderr = float(fit.stderr) if n > 2 else math.nan
     return PowerLaw(float(fit.slope), stderr, math.exp(fit.intercept), n, float(fit.rvalue**2))
-
-
-# ------------------------------------------------------------------------------- integrals
-
-
-def cumulative_trapezoid(t, y) -> np.ndarray:
-    """Running integral ``int_{t[0]}^{t[i]} y dt`` by the trapezoid rule.
-
-    ``t`` (n,) s; ``y`` (n, ...) integrated along axis 0. Returns an array shaped like ``y``
-    whose first row is 0 (units of y times s).
-    """
-    t = np.asarray(t, dtype=float)
-    y = np.asarray(y, dtype=float)
-    if t.ndim != 1 or y.shape[:1] != t.shape:
-        raise ValueError(f"y must have t's length along axis 0 (got {t.shape}, {y.shape})")
-    dt = np.diff(t).reshape((-1,) + (1,) * (y.ndim - 1))
-    out = np.zeros_like(y)
-    out[1:] = np.cumsum(0.5 * dt * (y[1:] + y[:-1]), axis=0)
-    return out
-
-
-def cycle_average(t, y, t0: float, t1: float):
-    """Time average ``(1 / (t1 - t0)) int_{t0}^{t1} y dt`` by the trapezoid rule.
-
-    ``t`` (n,) increasing, s; ``y`` (n, ...) averaged along axis 0; ``t[0] <= t0 < t1 <= t[-1]``.
-    The end points need not be samples: y is linearly interpolated there, so the rule is exact
-    for piecewise-linear y. Returns a float (1-D y) or an array of shape ``y.shape[1:]``.
-    """
-    t = np.asarray(t, dtype=float)
-    y = np.asarray(y, dtype=float)
-    if t.ndim != 1 or y.shape[:1] != t.shape or t.size < 2:
-        raise ValueError(f"y must have t's length (>= 2) along axis 0 (got {t.shape}, {y.shape})")
-    if not (t[0] <= t0 < t1 <= t[-1]):
-        raise ValueError(f"need t[0] <= t0 < t1 <= t[-1] (got t0={t0}, t1={t1}, "
-                         f"t in [{t[0]}, {t[-1]}])")
-
-    def at(s):
-        i = min(max(int(np.searchsorted(t, s)) - 1, 0), t.size - 2)
-        w = (s - t[i]) / (t[i + 1] - t[i])
-        return (1.0 - w) * y[i] + w * y[i + 1]
-
-    inner = (t > t0) & (t < t1)
-    tt = np.concatenate(([t0], t[inner], [t1]))
-    yy = np.concatenate((at(t0)[None], y[inner], at(t1)[None]), axis=0)
-    integral = cumulative_trapezoid(tt, yy)[-1]
-    avg = integral / (t1 - t0)
-    return float(avg) if np.ndim(avg) == 0 else avg

@@ -22,9 +22,15 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from joblib import Parallel, delayed, parallel_config
+from rich.console import Console
+from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn,
+                           TimeRemainingColumn)
+from rich.text import Text
 
 from rodsweep import studies
 from rodsweep.config import Study
+from rodsweep.schema import StudyFile
 from rodsweep.store import SweepWriter
 
 BACKENDS = ("loky", "dask", "sequential")
@@ -60,12 +66,12 @@ class Summary:
                 f"{self.n_failed} failed{extra} ({self.wall_s:.1f} s)")
 
 
-def _run_one(idx: int, run_point: str, point: dict, settings: dict):
+def _run_one(idx: int, run_point: str, point: dict, model: StudyFile):
     """Worker side: run one point; never raises an Exception. Returns (idx, row, arrays)."""
     t0 = time.perf_counter()
     arrays = None
     try:
-        out = studies.resolve(run_point)(dict(point), settings)
+        out = studies.resolve(run_point)(dict(point), model)
         if not isinstance(out, dict):
             raise TypeError(f"run_point returned {type(out).__name__}, expected a dict")
         out = dict(out)
@@ -89,8 +95,6 @@ def n_workers(jobs: int) -> int:
 
 @contextmanager
 def _backend(backend: str, jobs: int, scheduler: str | None, warm_up):
-    from joblib import parallel_config  # noqa: PLC0415 - keep CLI start-up light
-
     if backend == "sequential":
         with parallel_config(backend="sequential"):
             yield
@@ -144,8 +148,8 @@ def run_study(study: Study, *, out: str | Path | None = None, jobs: int = 2, bac
             tw = time.perf_counter()
             warm_up()
             writer.set_attrs(warm_up_s=time.perf_counter() - tw)
-            _sweep(writer, spec, todo, points, settings, jobs, backend, scheduler, warm_up, quiet,
-                   counts, finished)
+            _sweep(writer, spec, todo, points, study.model, jobs, backend, scheduler, warm_up,
+                   quiet, counts, finished)
     except KeyboardInterrupt:
         for i in todo:
             if i not in finished:
@@ -157,14 +161,8 @@ def run_study(study: Study, *, out: str | Path | None = None, jobs: int = 2, bac
                    counts["failed"], len(points) - len(todo), len(todo) - len(finished), wall)
 
 
-def _sweep(writer, spec, todo, points, settings, jobs, backend, scheduler, warm_up, quiet, counts,
+def _sweep(writer, spec, todo, points, model, jobs, backend, scheduler, warm_up, quiet, counts,
            finished):
-    from joblib import Parallel, delayed  # noqa: PLC0415
-    from rich.console import Console  # noqa: PLC0415
-    from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,  # noqa: PLC0415
-                               TimeElapsedColumn, TimeRemainingColumn)
-    from rich.text import Text  # noqa: PLC0415
-
     flat = spec.name == "simulate" and len(points) == 1
     known = set(writer.columns) - {"run_id", *spec.point_axes, "status", "message", "wall_s"}
     progress = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
@@ -173,7 +171,7 @@ def _sweep(writer, spec, todo, points, settings, jobs, backend, scheduler, warm_
     with progress, _backend(backend, jobs, scheduler, warm_up):
         task = progress.add_task(spec.name, total=len(todo))
         results = Parallel(return_as="generator_unordered", batch_size=1)(
-            delayed(_run_one)(i, spec.run_point, points[i], settings) for i in todo)
+            delayed(_run_one)(i, spec.run_point, points[i], model) for i in todo)
         for idx, row, arrays in results:
             note, units = row.pop("_log", None), row.pop("_units", None)
             unknown = sorted(set(row) - known - {"status", "message", "wall_s"})

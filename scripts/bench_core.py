@@ -43,12 +43,15 @@ sys.path.insert(0, __file__.rsplit("/", 1)[0])
 from _common import PERF, ROOT, best_time, loglog_slope, md_table, provenance, write_json, write_md  # noqa: E402
 
 from rodsweep.model.kernels import rod2d as K  # noqa: E402
-from rodsweep.base_state import base_state, state_at_force  # noqa: E402
-from rodsweep.critical import bisect_threshold  # noqa: E402
-from rodsweep.frequency import measure  # noqa: E402
-from rodsweep.integrate import Solver, integrate, rest_state, warm_up  # noqa: E402
+from rodsweep.solve.statics import base_state# noqa: E402
+from rodsweep.solve.branches import state_at_force# noqa: E402
+from rodsweep.solve.critical import bisect_threshold# noqa: E402
+from rodsweep.solve.frequency import measure# noqa: E402
+from rodsweep.model.solver import Solver# noqa: E402
+from rodsweep.solve.integrate import integrate, warm_up# noqa: E402
+from rodsweep.model.state import rest_state# noqa: E402
 from rodsweep.model.scene import Perturbation, paper_scene  # noqa: E402
-from rodsweep.stability import onset, spectrum  # noqa: E402
+from rodsweep.solve.stability import onset, spectrum# noqa: E402
 
 PERT = Perturbation(1e-3, 0.5)
 GOALS = {"run40_s": 1.0, "frequency_point_s": 2.0, "linear_point_s": 2.0, "bisection_point_s": 60.0,
@@ -318,7 +321,7 @@ def main(argv=None):
         print(f"40 s FF run N=100 dt={r['dt']}: {r['wall_s']:.3f} s ({r['status']}, {r['steps']} steps, "
               f"{r['iterations'] / r['steps']:.2f} it/step)")
     sc = ff_scene()
-    from rodsweep.base_state import static_branch
+    from rodsweep.solve.branches import static_branch
     eq100 = base_state(sc, 100).u
     t0 = time.perf_counter()
     br = static_branch(sc, eq100, F_max=sc.F, stop_at_fold=True)

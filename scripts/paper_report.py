@@ -19,7 +19,8 @@ import numpy as np
 
 from rodsweep import store
 from rodsweep.observables import power_law_fit
-from rodsweep.plots import frequency_series, last_periods
+from rodsweep.plots.paper import frequency_series
+from rodsweep.observables import last_periods
 
 EI_L3 = 68.95e9 * 4.24e-10 / 8.0**3  # N/m
 
@@ -31,7 +32,7 @@ def table(path: Path, study: str):
 
 
 def n_elements(path: Path):
-    from rodsweep.paper_figures import _n_elements  # noqa: PLC0415
+    from rodsweep.plots.common import n_elements as _n_elements  # noqa: PLC0415
     return _n_elements(path)
 
 

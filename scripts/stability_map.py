@@ -43,8 +43,10 @@ sys.path.insert(0, __file__.rsplit("/", 1)[0])
 from _common import figure, loglog_slope, md_table, provenance, save_fig, write_json, write_md  # noqa: E402
 
 from rodsweep.model.kernels import rod2d as K  # noqa: E402
-from rodsweep.base_state import base_state  # noqa: E402
-from rodsweep.integrate import Solver, from_angles, integrate, rest_state, warm_up  # noqa: E402
+from rodsweep.solve.statics import base_state# noqa: E402
+from rodsweep.model.solver import Solver# noqa: E402
+from rodsweep.model.state import from_angles, rest_state# noqa: E402
+from rodsweep.solve.integrate import integrate, warm_up# noqa: E402
 from rodsweep.model.scene import paper_scene  # noqa: E402
 
 T_SIM = 10.0

@@ -37,12 +37,15 @@ sys.path.insert(0, __file__.rsplit("/", 1)[0])
 from _common import (figure, md_table, provenance, richardson, save_fig, write_json,  # noqa: E402
                      write_md)
 
-from rodsweep.base_state import base_state, state_at_force  # noqa: E402
-from rodsweep.critical import bisect_threshold  # noqa: E402
-from rodsweep.frequency import measure  # noqa: E402
-from rodsweep.integrate import Solver, integrate, rest_state, warm_up  # noqa: E402
+from rodsweep.solve.statics import base_state# noqa: E402
+from rodsweep.solve.branches import state_at_force# noqa: E402
+from rodsweep.solve.critical import bisect_threshold# noqa: E402
+from rodsweep.solve.frequency import measure# noqa: E402
+from rodsweep.model.solver import Solver# noqa: E402
+from rodsweep.solve.integrate import integrate, warm_up# noqa: E402
+from rodsweep.model.state import rest_state# noqa: E402
 from rodsweep.model.scene import Perturbation, paper_scene  # noqa: E402
-from rodsweep.stability import onset, spectrum  # noqa: E402
+from rodsweep.solve.stability import onset, spectrum# noqa: E402
 
 PERT = Perturbation(1e-3, 0.5)
 SCENES = {

@@ -28,7 +28,7 @@ def warm_up():
     WARMED.append(os.getpid())
 
 
-def run_point(point: dict, settings: dict) -> dict:
+def run_point(point: dict, study) -> dict:
     if os.environ.get("TOY_MARKERS"):
         Path(os.environ["TOY_MARKERS"], uuid.uuid4().hex).write_text(repr(point))
     time.sleep(float(os.environ.get("TOY_SLEEP", "0")))
@@ -36,13 +36,13 @@ def run_point(point: dict, settings: dict) -> dict:
     if F == 13.0:
         raise ValueError("unlucky force 13 N/m")
     slack = 0.0 if point["slack"] is None else point["slack"]
-    value = F * (1.0 + slack) + _BC[point["bc"]] + settings["solver"]["dt"]
+    value = F * (1.0 + slack) + _BC[point["bc"]] + study.solver.dt
     return {"value": value, "n_calls": int(F), "label": f"{point['bc']}/{point['drag']}",
             "_arrays": {"t": np.linspace(0.0, 1.0, 4), "curve": np.full((4, 2), value)},
             "_units": {"t": "s", "curve": "m"}}
 
 
-def fail_everything(point: dict, settings: dict) -> dict:
+def fail_everything(point: dict, study) -> dict:
     raise KeyboardInterrupt
 
 

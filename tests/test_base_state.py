@@ -9,9 +9,11 @@ from scipy.integrate import solve_bvp
 from scipy.optimize import brentq
 from scipy.special import ellipe, ellipk
 
-from rodsweep.base_state import (BaseStateError, base_state, buckled_state, describe,
-                                 static_branch)
-from rodsweep.integrate import Solver, integrate, rest_state
+from rodsweep.solve.statics import BaseStateError, base_state, buckled_state, describe
+from rodsweep.solve.branches import static_branch
+from rodsweep.model.solver import Solver
+from rodsweep.solve.integrate import integrate
+from rodsweep.model.state import rest_state
 from rodsweep.model.scene import Rod, paper_scene
 
 ROD = Rod()
@@ -134,7 +136,7 @@ def test_pf_pushed_towards_the_pin_evolves_statically():
 
 @pytest.mark.parametrize("make, words", [
     (lambda: buckled_state(paper_scene("cantilever"), 20), "both ends"),
-    (lambda: buckled_state(paper_scene("FF", slack=0.7), 20), "supported range"),
+    (lambda: buckled_state(paper_scene("FF", slack=0.7), 20), r"slack must lie in \[0, 0.6\]"),
     (lambda: paper_scene("FF", slack=-0.1), "slack"),
     (lambda: paper_scene("PF", slack=1.2), "slack"),
 ])

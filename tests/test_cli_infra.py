@@ -15,6 +15,7 @@ from typer.testing import CliRunner
 
 from rodsweep import __version__, plots, store
 from rodsweep.cli import app
+from rodsweep.plots.common import fit_power_law
 from rodsweep.studies import AXIS_COLUMNS, RUN_ID_COLUMN, STATUS_COLUMNS, Column
 
 runner = CliRunner()
@@ -36,10 +37,13 @@ def test_version_and_module_entry_point():
     assert runner.invoke(app, ["--version"]).stdout.strip() == f"rodsweep {__version__}"
     out = subprocess.run([sys.executable, "-m", "rodsweep", "--help"], capture_output=True, text=True)
     assert out.returncode == 0 and "critical" in out.stdout and "export" in out.stdout
-    light = subprocess.run([sys.executable, "-c", "import sys, rodsweep.cli, rodsweep.config; "
+    light = subprocess.run([sys.executable, "-c", "import sys, rodsweep.config; "
                             "print(sorted({'numba', 'h5py', 'matplotlib'} & set(sys.modules)))"],
                            capture_output=True, text=True)
-    assert light.stdout.strip() == "[]"     # --help and config loading stay light
+    assert light.stdout.strip() == "[]"     # reading a study file stays light
+    cli = subprocess.run([sys.executable, "-c", "import sys, rodsweep.cli; "
+                          "print('matplotlib' in sys.modules)"], capture_output=True, text=True)
+    assert cli.stdout.strip() == "False"    # matplotlib only when a figure is drawn
 
 
 def _toy_results(tmp_path):
@@ -98,11 +102,11 @@ def test_critical_and_frequency_figures(tmp_path):
     fig = plots.critical_figure(store.read_table(path)[0])
     assert [ax.get_title() for ax in fig.axes] == ["drag: none", "drag: morrison"]
     F = np.geomspace(10, 100, 6)
-    freq = [{"bc": "FF", "direction": "", "slack": 0.1, "drag": "none", "F": x, "f": 2 * x**0.8,
+    freq = [{"bc": "FF", "direction": "", "slack": 0.1, "drag": "none", "F": x, "frequency_hz": 2 * x**0.8,
              "quality": "periodic" if x < 90 else "chaotic"} for x in F]
-    freq[-1]["f"] = 1e3      # an outlier excluded from the fit by its quality
+    freq[-1]["frequency_hz"] = 1e3      # an outlier excluded from the fit by its quality
     path = _synthetic(tmp_path, "frequency", ("bc", "direction", "slack", "drag", "F"),
-                      [("f", "f8", "Hz", ""), ("quality", "str", "", "")], freq)
+                      [("frequency_hz", "f8", "Hz", ""), ("quality", "str", "", "")], freq)
     fig = plots.frequency_figure(store.read_table(path)[0])
     labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
     assert any("b = 0.800 ± 0.000" in lab for lab in labels) and "slope 5/6" in labels
@@ -114,10 +118,10 @@ def test_critical_and_frequency_figures(tmp_path):
 def test_fit_power_law_slope_and_error():
     F = np.array([1.0, 2.0, 4.0, 8.0])
     f = 3 * F**1.5 * np.array([1.0, 1.01, 0.99, 1.0])
-    a, b, se = plots.fit_power_law(F, f)
+    a, b, se = fit_power_law(F, f)
     assert abs(b - 1.5) < 0.02 and 0 < se < 0.02
     with pytest.raises(ValueError):
-        plots.fit_power_law([1.0, 2.0], [1.0, 2.0])
+        fit_power_law([1.0, 2.0], [1.0, 2.0])
 
 
 def test_basestate_and_simulate_figures_via_cli(tmp_path):

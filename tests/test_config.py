@@ -3,7 +3,7 @@
 import pytest
 from typer.testing import CliRunner
 
-from rodsweep import config
+from rodsweep import schema
 from rodsweep.cli import app
 from rodsweep.config import ConfigError, parse_study
 
@@ -20,7 +20,7 @@ BAD = {
     "wrong type": ("study: critical\nsolver:\n  n_elements: fifty\n",
                    ["bad.yaml:3:15:", "solver.n_elements", "valid integer", "(got 'fifty')"]),
     "slack >= 1": ("study: critical\nsweep:\n  slack: [0.1, 1.0]\n",
-                   ["bad.yaml:3:16:", "sweep.slack.1", "less than 1", "(got 1.0)"]),
+                   ["bad.yaml:3:16:", "sweep.slack.1", "less than or equal to 0.6", "(got 1.0)"]),
     "slack < 0": ("study: critical\nsweep:\n  slack: {start: -0.1, stop: 0.2, num: 3}\n",
                   ["bad.yaml:3:18:", "sweep.slack.start", "greater than or equal to 0", "(got -0.1)"]),
     "negative force": ("study: frequency\nsweep:\n  F: -5\n",
@@ -155,6 +155,6 @@ def test_cross_field_checks():
 
 def test_mirrored_scene_names_and_defaults_agree():
     scene = pytest.importorskip("rodsweep.model.scene")
-    assert config.RodModel().model_dump() == vars(scene.Rod())
-    assert set(config.DRAG_NAMES) == set(scene.DRAG_LAWS)
+    assert schema.RodModel().model_dump() == vars(scene.Rod())
+    assert set(schema.DRAG_NAMES) == set(scene.DRAG_LAWS)
     assert set(scene.DIRECTION_TO_END.values()) == set(scene.DIRECTIONS)

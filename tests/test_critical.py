@@ -5,11 +5,13 @@ import math
 
 import pytest
 
-from rodsweep.base_state import base_state
-from rodsweep.critical import bisect_threshold, run_point
-from rodsweep.integrate import Solver
+from rodsweep.solve.statics import base_state
+from rodsweep.solve.critical import bisect_threshold
+from rodsweep.schema import StudyFile
+from rodsweep.studies.critical import run_point
+from rodsweep.model.solver import Solver
 from rodsweep.model.scene import Perturbation, Rod, paper_scene
-from rodsweep.stability import onset
+from rodsweep.solve.stability import onset
 
 ROD = Rod()
 FS = ROD.force_scale
@@ -27,7 +29,8 @@ def _bisection(bc, drag, slack=0.0, direction="towards-fixed", F_max=100.0):
     sc = paper_scene(bc, slack=slack, drag=drag, direction=direction,
                      perturbation=Perturbation(1e-3, 0.5))
     return bisect_threshold(sc, base_state(sc, N).u, solver=Solver(n_elements=N),
-                            bracket=(0.5, 40.0), F_max=F_max)
+                            bracket=(0.5, 40.0), F_max=F_max, rtol=0.005, t_end=40.0,
+                            t_max=400.0, save_dt=0.05)
 
 
 @pytest.mark.parametrize("drag", ["none", "morrison"])
@@ -101,7 +104,8 @@ def test_pf_pushed_towards_the_pin_does_not_flap():
 
 
 def test_run_point_row():
-    settings = {"force": {"F_max": 30.0, "bracket": [0.5, 30.0]}, "solver": {"n_elements": 30}}
+    settings = StudyFile(study="critical", force={"F_max": 30.0, "bracket": [0.5, 30.0]},
+                         solver={"n_elements": 30})
     row = run_point({"bc": "PF", "direction": "towards-fixed", "slack": 0.2, "drag": "morrison",
                      "method": "linear"}, settings)
     assert row["onset"] == "fold" and 5.0 < row["F_cr"] < 15.0
@@ -116,10 +120,12 @@ def test_downward_sweep_hysteresis():
     at which the base state was found stable."""
     sc = paper_scene("cantilever", drag="stokes", perturbation=Perturbation(1e-3, 0.5))
     th = bisect_threshold(sc, base_state(sc, 40).u, solver=Solver(n_elements=40),
-                          bracket=(1.0, 20.0), F_max=40.0, rtol=0.01, downward=True)
+                          bracket=(1.0, 20.0), F_max=40.0, rtol=0.01, downward=True,
+                          t_end=40.0, t_max=400.0, save_dt=0.05)
     assert th.F_off_lo < th.F_cr <= th.F_off * 1.04
     sc = paper_scene("PF", slack=0.3, drag="morrison", perturbation=Perturbation(1e-3, 0.5))
     th = bisect_threshold(sc, base_state(sc, 40).u, solver=Solver(n_elements=40),
-                          bracket=(1.0, 20.0), F_max=40.0, rtol=0.01, downward=True)
+                          bracket=(1.0, 20.0), F_max=40.0, rtol=0.01, downward=True,
+                          t_end=40.0, t_max=400.0, save_dt=0.05)
     # bistable window: flapping persists at a force where the rest state was found stable
     assert th.onset == "fold" and th.F_off_lo < th.F_off < th.F_lo

@@ -7,10 +7,14 @@ import numpy as np
 import pytest
 
 from rodsweep.model.kernels import rod2d as K
-from rodsweep.base_state import base_state, jacobian, state_at_force
-from rodsweep.integrate import Solver, from_angles, integrate, rest_state
+from rodsweep.solve.statics import base_state
+from rodsweep.model.state import jacobian
+from rodsweep.solve.branches import state_at_force
+from rodsweep.model.solver import Solver
+from rodsweep.model.state import from_angles, kernel_arrays, rest_state
+from rodsweep.solve.integrate import integrate
 from rodsweep.model.scene import End, Perturbation, Rod, Scene, paper_scene
-from rodsweep.stability import spectrum
+from rodsweep.solve.stability import spectrum
 
 ROD = Rod()
 OMEGA0 = math.sqrt(ROD.EI / (ROD.m * ROD.L**4))   # rad/s per (beta L)^2
@@ -152,11 +156,11 @@ def test_length_is_conserved():
 @pytest.mark.parametrize("factor, grows", [(0.97, False), (1.03, True)])
 def test_leipholz_threshold(factor, grows):
     """Cantilever, distributed follower load, no drag: F_cr L^3/EI = 40.05 (Leipholz)."""
-    from rodsweep.critical import classify
+    from rodsweep.solve.critical import classify
     sc = paper_scene("cantilever", F=factor * 40.05 * ROD.force_scale,
                      perturbation=Perturbation(1e-3, 0.5))
     u = state_at_force(sc, base_state(sc, 50).u, sc.F)
-    ev = classify(sc, u, solver=Solver(n_elements=50), t_end=40.0, t_max=200.0)
+    ev = classify(sc, u, solver=Solver(n_elements=50), t_end=40.0, t_max=200.0, save_dt=0.05)
     assert ev.verdict == ("flapping" if grows else "stable")
 
 
@@ -221,7 +225,7 @@ def test_kernel_residual_matches_numpy_reference(bc, drag):
     u = from_angles(sc, 0.3 * rng.standard_normal(N))
     u += 0.01 * rng.standard_normal(u.size)
     v, acc = rng.standard_normal(u.size), rng.standard_normal(u.size)
-    p, c = sc.kernel_arrays(N)
+    p, c = kernel_arrays(sc, N)
     R, B = np.empty(u.size), np.empty((u.size, K.BW))
     K.assemble(u, v, acc, 0.3, p, c, 1.0, 0.0, 0.0, 0, R, B)
     assert np.allclose(R, _numpy_residual(sc, u, v, acc, 0.3), rtol=1e-12, atol=1e-12)
@@ -256,7 +260,7 @@ def test_band_solve_matches_dense_solve():
     rng = np.random.default_rng(3)
     sc = paper_scene("FF", slack=0.3, F=2.0, drag="stokes")
     u = base_state(sc, 10).u
-    p, c = sc.kernel_arrays(10)
+    p, c = kernel_arrays(sc, 10)
     n = u.size
     R, B = np.empty(n), np.empty((n, K.BW))
     K.assemble(u, rng.standard_normal(n), np.zeros(n), 1e9, p, c, 1.0, 50.0, 1e3, 0, R, B)

@@ -3,16 +3,18 @@ and the cycle-averaged power balance of a steady state."""
 
 import pytest
 
-from rodsweep.base_state import base_state
-from rodsweep.frequency import measure, run_point
-from rodsweep.integrate import Solver
+from rodsweep.solve.statics import base_state
+from rodsweep.solve.frequency import measure
+from rodsweep.schema import StudyFile
+from rodsweep.studies.frequency import run_point
+from rodsweep.model.solver import Solver
 from rodsweep.model.scene import Perturbation, paper_scene
 
 
 def _measure(bc, slack, F, drag, N=50, dt=0.01):
     sc = paper_scene(bc, slack=slack, F=F, drag=drag, perturbation=Perturbation(1e-3, 0.5))
     return measure(sc, base_state(sc, N).u, solver=Solver(n_elements=N, dt=dt), t_end=40.0,
-                   t_max=200.0)
+                   t_max=200.0, save_dt=0.05)
 
 
 @pytest.mark.parametrize("bc, slack, F, drag", [("cantilever", 0.0, 5.0, "stokes"),
@@ -37,8 +39,9 @@ def test_no_oscillation_below_onset_is_flagged():
     """Below F_cr the kicked rod returns to rest: no frequency is reported."""
     row = run_point({"bc": "cantilever", "direction": "towards-fixed", "slack": None,
                      "drag": "stokes", "F": 1.0},
-                    {"solver": {"n_elements": 30, "t_end": 40.0, "t_max": 80.0},
-                     "perturbation": {"amplitude": 1e-3, "duration": 0.5}})
+                    StudyFile(study="frequency",
+                              solver={"n_elements": 30, "t_end": 40.0, "t_max": 80.0},
+                              perturbation={"amplitude": 1e-3, "duration": 0.5}))
     assert row["quality"] != "periodic" and row["frequency_hz"] != row["frequency_hz"]
 
 
@@ -46,7 +49,7 @@ def test_power_law_fit_recovers_a_known_exponent():
     """power_laws groups a frequency table by curve and fits each in log-log."""
     import numpy as np
 
-    from rodsweep.frequency import power_laws
+    from rodsweep.studies.frequency import power_laws
     F = np.array([10.0, 20.0, 40.0, 80.0] * 2)
     table = {"bc": np.array(["FF"] * 4 + ["cantilever"] * 4), "direction": np.array([""] * 8),
              "slack": np.array([0.3] * 4 + [np.nan] * 4), "drag": np.array(["morrison"] * 8),

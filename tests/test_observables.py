@@ -8,12 +8,12 @@ from scipy.integrate import solve_ivp
 
 from rodsweep.observables import (
     QUALITIES,
-    cumulative_trapezoid,
-    cycle_average,
     frequency_fft,
     growth_rate,
+    last_periods,
     power_law_fit,
     steady_state_start,
+    upward_crossings,
     zero_crossing_period,
 )
 
@@ -258,28 +258,17 @@ def test_power_law_drops_invalid_points():
 # ------------------------------------------------------------------------------- integrals
 
 
-def test_cumulative_trapezoid_second_order():
-    errors = []
-    for n in (101, 201, 401):
-        t = np.linspace(0.0, 3.0, n)
-        out = cumulative_trapezoid(t, np.cos(t))
-        assert out[0] == 0.0 and out.shape == t.shape
-        errors.append(np.max(np.abs(out - np.sin(t))))
-    order = np.polyfit(np.log([100, 200, 400]), np.log(errors), 1)[0]
-    assert order == pytest.approx(-2.0, abs=0.05)
-    t = np.linspace(0.0, 1.0, 11)
-    two = cumulative_trapezoid(t, np.column_stack([np.ones_like(t), t]))
-    assert np.allclose(two[-1], [1.0, 0.5])
+def test_upward_crossings_and_last_periods_of_a_sine():
+    # sin(2 pi f t + phi) crosses its mean upwards at t_k = (k - phi / (2 pi)) / f
+    f, phi = 0.37, 0.8
+    t = np.linspace(0.0, 30.0, 30001)
+    y = 2.0 + np.sin(2 * np.pi * f * t + phi)
+    exact = (np.arange(1, 12) - phi / (2 * np.pi)) / f
+    exact = exact[exact < t[-1]]
+    got = upward_crossings(t, y, level=2.0)
+    assert got.size == exact.size
+    assert np.max(np.abs(got - exact)) < 1e-6
+    ta, tb = last_periods(t, y, 2)   # crossings of the tail mean: spacing exact, offset small
+    assert tb - ta == pytest.approx(2.0 / f, rel=1e-5)
+    assert tb == pytest.approx(exact[-1], abs=0.05)
 
-
-def test_cycle_average():
-    t = np.arange(0.0, 30.0, 0.001)
-    w = 2 * np.pi * 0.7
-    # mean of sin^2 over whole periods, end points between samples
-    t0, t1 = 1.00037, 1.00037 + 10 / 0.7
-    assert cycle_average(t, np.sin(w * t) ** 2, t0, t1) == pytest.approx(0.5, abs=1e-6)
-    # exact for piecewise-linear y
-    avg = cycle_average(t, np.column_stack([t, 2.0 - t]), 0.0005, 2.0)
-    assert np.allclose(avg, [1.00025, 0.99975])
-    with pytest.raises(ValueError):
-        cycle_average(t, t, 5.0, 1.0)

@@ -527,7 +527,8 @@ def planar_spectra3d(scene: Scene, u: np.ndarray, *, coupling_tol: float = 1e-9,
         neutral_q = None
         if blk is odd:
             vq = chord_rotation_mode(u)
-            if np.abs(vq[~odd]).max() < 1e-12 * np.abs(vq).max():
+            size = np.abs(vq).max()
+            if size > 1e-9 * scene.rod.L and np.abs(vq[~odd]).max() < 1e-12 * size:
                 neutral_q = vq[qb]
         out.append(_reduced_eigs(Kf, Cf, Mf, qb, cb, db, neutral_q))
     return out[0], out[1]

@@ -4,7 +4,8 @@ A :class:`Scene` is everything the physics needs: the rod (:class:`Rod`, default
 Fatehiboroujeni, Gopinath & Goyal, "Effect of boundary constraints on the nonlinear flapping of
 filaments animated by follower forces"), the two ends (:class:`End`), the follower force density
 and its direction, the drag law and the perturbation that starts a run. The numerical
-resolution lives elsewhere (:mod:`rodsweep.integrate`), so that the same scene can be solved at
+resolution lives elsewhere (:class:`rodsweep.model.solver.Solver`); the kernel arrays are made
+by :func:`rodsweep.model.state.kernel_arrays`, so that the same scene can be solved at
 several resolutions.
 
 Conventions (see ``docs/model.md``):
@@ -23,13 +24,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 
-import numpy as np
+from rodsweep.limits import SLACK_MAX
+from rodsweep.names import BC_ALIASES, DIRECTION_ALIASES, DRAG_NAMES
 
-from rodsweep.model.kernels import rod2d as K
-from rodsweep.names import BC_ALIASES, DIRECTION_ALIASES
-
-END_KINDS = {"free": K.BC_FREE, "pinned": K.BC_PINNED, "clamped": K.BC_CLAMPED}
-DRAG_LAWS = {"none": K.DRAG_NONE, "stokes": K.DRAG_STOKES, "morrison": K.DRAG_MORRISON}
+END_KINDS = ("free", "pinned", "clamped")
+DRAG_LAWS = DRAG_NAMES
 DIRECTIONS = ("to0", "toL")
 
 #: paper scenes: name -> (kind at end 0, kind at end L); aliases map onto these names
@@ -183,26 +182,6 @@ class Scene:
         """A copy with some fields replaced (``F``, ``drag``, ``perturbation`` ...)."""
         return replace(self, **changes)
 
-    def kernel_arrays(self, n_elements: int) -> tuple[np.ndarray, np.ndarray]:
-        """Float parameters ``p`` and integer codes ``c`` for :mod:`rodsweep.model.kernels.rod2d`."""
-        n = int(n_elements)
-        if n < 2:
-            raise ValueError(f"n_elements must be an integer >= 2 (got {n_elements!r})")
-        r = self.rod
-        p = np.zeros(K.P_SIZE)
-        p[K.P_L], p[K.P_H], p[K.P_M], p[K.P_EI], p[K.P_RHOI] = r.L, r.L / n, r.m, r.EI, r.rhoI
-        p[K.P_FS] = self.sigma * self.F
-        p[K.P_CN], p[K.P_CT] = r.c_n, r.c_t
-        p[K.P_X0], p[K.P_Y0], p[K.P_TH0] = self.end0.x, self.end0.y, self.end0.angle
-        p[K.P_XL], p[K.P_YL], p[K.P_THL] = self.endL.x, self.endL.y, self.endL.angle
-        p[K.P_PAMP] = self.perturbation.amplitude * r.force_scale
-        p[K.P_PDUR] = self.perturbation.duration
-        c = np.zeros(K.C_SIZE, dtype=np.int64)
-        c[K.C_N] = n
-        c[K.C_BC0], c[K.C_BCL] = END_KINDS[self.end0.kind], END_KINDS[self.endL.kind]
-        c[K.C_DRAG] = DRAG_LAWS[self.drag]
-        return p, c
-
 
 def paper_scene(bc: str, *, slack: float = 0.0, F: float = 0.0, direction: str = "towards-fixed",
                 drag: str = "none", rod: Rod | None = None,
@@ -221,19 +200,8 @@ def paper_scene(bc: str, *, slack: float = 0.0, F: float = 0.0, direction: str =
     slack = float(slack)
     if kindL == "free":
         slack = 0.0
-    elif not (0.0 <= slack < 1.0):
-        raise ValueError(f"slack must lie in [0, 1) (got {slack!r})")
+    elif not (0.0 <= slack <= SLACK_MAX):
+        raise ValueError(f"slack must lie in [0, {SLACK_MAX}] (got {slack!r})")
     return Scene(rod=rod, end0=End(kind0), endL=End(kindL, x=rod.L * (1.0 - slack)), F=float(F),
                  direction=DIRECTION_TO_END[direction], drag=drag,
                  perturbation=perturbation or Perturbation())
-
-
-def scene_from_point(point: dict, settings: dict) -> Scene:
-    """The scene of one sweep point (keys bc, direction, slack, drag, F as the study resolves
-    them; None where an axis does not apply) with the study's ``rod`` and ``perturbation``."""
-    rod = Rod(**settings.get("rod", {}))
-    pert = Perturbation(**settings.get("perturbation", {}))
-    return paper_scene(point["bc"], slack=point.get("slack") or 0.0,
-                       F=float(point.get("F") or 0.0),
-                       direction=point.get("direction") or "towards-fixed",
-                       drag=point.get("drag") or "none", rod=rod, perturbation=pert)

@@ -29,6 +29,7 @@ hold exactly at t_{n+1}; a pseudo-acceleration ``a`` obeys
 """
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -66,6 +67,23 @@ def _add(B, r, col, val):
 
 
 @njit(cache=True)
+def _pulse(t, p):
+    """Perturbation load density at the tip scale, N/m: P_PAMP sin(pi t / P_PDUR) while
+    t < P_PDUR, else 0 (it acts along +y with weight s/L)."""
+    if p[P_PAMP] != 0.0 and t < p[P_PDUR]:
+        return p[P_PAMP] * math.sin(math.pi * t / p[P_PDUR])
+    return 0.0
+
+
+@njit(cache=True)
+def _node_segments(i, N):
+    """(first, last) segment adjacent to node i and the weight of each in the node tangent."""
+    jlo = i - 1 if i > 0 else 0
+    jhi = i if i < N else N - 1
+    return jlo, jhi, (0.5 if jlo != jhi else 1.0)
+
+
+@njit(cache=True)
 def assemble(u, v, acc, t, p, c, ck, cv, ca, mode, R, B):
     """Residual ``R`` and Jacobian ``ck dR/du + cv dR/dv + ca dR/dacc`` into band ``B``.
 
@@ -80,9 +98,7 @@ def assemble(u, v, acc, t, p, c, ck, cv, ca, mode, R, B):
     cl = ck if mode == 0 else 1.0   # weight of the force (multiplier) columns
     R[:] = 0.0
     B[:, :] = 0.0
-    pulse = 0.0
-    if p[P_PAMP] != 0.0 and t < p[P_PDUR]:
-        pulse = p[P_PAMP] * math.sin(math.pi * t / p[P_PDUR])
+    pulse = _pulse(t, p)
     h2 = 0.5 * h
     # ---- node rows: translation
     for i in range(N + 1):
@@ -118,8 +134,7 @@ def assemble(u, v, acc, t, p, c, ck, cv, ca, mode, R, B):
             R[iy] += u[5 * i - 1]
             _add(B, ix, 5 * i - 2, cl)
             _add(B, iy, 5 * i - 1, cl)
-        jlo = i - 1 if i > 0 else 0
-        jhi = i if i < N else N - 1
+        jlo, jhi, wj = _node_segments(i, N)
         # follower force: residual carries -f = +sigma F h/2 t_j per adjacent segment
         if sF != 0.0:
             for j in range(jlo, jhi + 1):
@@ -131,7 +146,6 @@ def assemble(u, v, acc, t, p, c, ck, cv, ca, mode, R, B):
                 _add(B, iy, 5 * j + 2, ck * sF * h2 * cs)
         # drag: residual carries -f_D = g_n(u_n) nu + g_t(u_t) tau
         if drag != DRAG_NONE:
-            wj = 0.5 if jlo != jhi else 1.0
             phi = 0.0
             for j in range(jlo, jhi + 1):
                 phi += wj * u[5 * j + 2]
@@ -281,9 +295,7 @@ def powers(u, v, t, p, c, out):
     N = c[C_N]
     L, h, sF, cn, ct = p[P_L], p[P_H], p[P_FS], p[P_CN], p[P_CT]
     drag = c[C_DRAG]
-    pulse = 0.0
-    if p[P_PAMP] != 0.0 and t < p[P_PDUR]:
-        pulse = p[P_PAMP] * math.sin(math.pi * t / p[P_PDUR])
+    pulse = _pulse(t, p)
     pf = 0.0
     pd = 0.0
     pp = 0.0
@@ -296,9 +308,8 @@ def powers(u, v, t, p, c, out):
         w = h if (0 < i < N) else 0.5 * h
         vx, vy = v[5 * i], v[5 * i + 1]
         if drag != DRAG_NONE:
-            jlo = i - 1 if i > 0 else 0
-            jhi = i if i < N else N - 1
-            phi = 0.5 * (u[5 * jlo + 2] + u[5 * jhi + 2])
+            jlo, jhi, wj = _node_segments(i, N)
+            phi = wj * (u[5 * jlo + 2] + u[5 * jhi + 2]) if jlo != jhi else u[5 * jlo + 2]
             tx, ty = math.cos(phi), math.sin(phi)
             ut = vx * tx + vy * ty
             un = -vx * ty + vy * tx
@@ -445,21 +456,67 @@ def step(u, v, a, acc, t, dt, p, c, rho_inf, tol, max_it, R, B):
     return NEWTON_FAILED, max_it
 
 
+class Model(NamedTuple):
+    """What a run needs besides the state: the scene's float parameters ``p`` (P_SIZE,) and
+    integer codes ``c`` (C_SIZE,), and the solver controls ``ctrl`` = [rho_inf, newton_tol,
+    max_newton, max_halvings] (float64)."""
+
+    p: np.ndarray
+    c: np.ndarray
+    ctrl: np.ndarray
+
+
+class Dynamic(NamedTuple):
+    """The integrator state, updated in place: unknowns ``u``, velocity ``v``,
+    pseudo-acceleration ``a``, acceleration ``acc`` (all (5N+2,)) and ``work`` = [W_F, D, W_pert]
+    (J; D >= 0 the energy lost to drag)."""
+
+    u: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    acc: np.ndarray
+    work: np.ndarray
+
+
+class Record(NamedTuple):
+    """Output buffers of :func:`run`: ``t`` (n_save,), ``u`` and ``v`` (n_save, 5N+2), ``e``
+    (n_save, 5) = E_B, E_K, W_F, D, W_pert, and ``stats`` (int64, 6) = [status, steps done,
+    Newton iterations, retried steps, most iterations of a step, samples written]."""
+
+    t: np.ndarray
+    u: np.ndarray
+    v: np.ndarray
+    e: np.ndarray
+    stats: np.ndarray
+
+
 @njit(cache=True)
-def run(u, v, a, acc, work, t0, dt, n_steps, save_every, p, c, ctrl,
-        out_t, out_u, out_v, out_e, stats):
-    """Integrate ``n_steps`` steps of size ``dt`` from ``t0``, in place on the state
-    (u, v, a, acc, work = [W_F, D, W_pert], D >= 0 the energy lost to drag).
+def _save(k, t, dyn, p, c, rec, e2):
+    energies(dyn.u, dyn.v, p, c, e2)
+    rec.t[k] = t
+    rec.u[k, :] = dyn.u
+    rec.v[k, :] = dyn.v
+    rec.e[k, 0], rec.e[k, 1] = e2[0], e2[1]
+    rec.e[k, 2], rec.e[k, 3], rec.e[k, 4] = dyn.work[0], dyn.work[1], dyn.work[2]
 
-    ctrl = [rho_inf, tol, max_it, max_halvings]. A step whose Newton iteration fails is retried
-    as 2, 4, ... 2**max_halvings sub-steps. Saves every ``save_every`` steps (sample 0 = the
-    initial state): out_t (n_save,), out_u/out_v (n_save, n), out_e (n_save, 5) = E_B, E_K, W_F,
-    D, W_pert. Work and dissipation are integrated by the trapezoid rule on the step's end
-    points, consistent with the second-order scheme.
 
-    stats (int64, 6): [status, steps done, newton iterations, retried steps, max iterations of a
-    step, samples written]. Returns nothing; never raises.
+@njit(cache=True)
+def run(dyn, model, t0, dt, n_steps, save_every, rec):
+    """Integrate ``n_steps`` steps of size ``dt`` from ``t0``, in place on ``dyn``
+    (:class:`Dynamic`), with the scene and controls of ``model`` (:class:`Model`), saving every
+    ``save_every`` steps into ``rec`` (:class:`Record`; sample 0 = the initial state; 0 saves
+    nothing).
+
+    A step that fails (Newton not converged, singular matrix, non-finite increment) is retried
+    as 2, 4, ... 2**max_halvings sub-steps; if every level fails the run stops, the state is the
+    last good one and ``rec.stats[0]`` holds the status of the last failed attempt
+    (NEWTON_FAILED, SINGULAR or NOT_FINITE). Work and dissipation are integrated by the
+    trapezoid rule on the step's end points, consistent with the second-order scheme.
+    Returns nothing; never raises.
     """
+    u, v, a, acc, work = dyn.u, dyn.v, dyn.a, dyn.acc, dyn.work
+    p, c, ctrl = model.p, model.c, model.ctrl
+    stats = rec.stats
     n = u.shape[0]
     rho_inf, tol = ctrl[0], ctrl[1]
     max_it, max_halv = int(ctrl[2]), int(ctrl[3])
@@ -477,12 +534,7 @@ def run(u, v, a, acc, work, t0, dt, n_steps, save_every, p, c, ctrl,
     powers(u, v, t, p, c, pw0)
     k_save = 0
     if save_every > 0:
-        energies(u, v, p, c, e2)
-        out_t[0] = t
-        out_u[0, :] = u
-        out_v[0, :] = v
-        out_e[0, 0], out_e[0, 1] = e2[0], e2[1]
-        out_e[0, 2], out_e[0, 3], out_e[0, 4] = work[0], work[1], work[2]
+        _save(0, t, dyn, p, c, rec, e2)
         k_save = 1
     for s in range(n_steps):
         su[:] = u
@@ -490,6 +542,7 @@ def run(u, v, a, acc, work, t0, dt, n_steps, save_every, p, c, ctrl,
         sa[:] = a
         sacc[:] = acc
         ok = False
+        failure = OK
         for lev in range(max_halv + 1):
             nsub = 1 << lev
             h_sub = dt / nsub
@@ -506,6 +559,7 @@ def run(u, v, a, acc, work, t0, dt, n_steps, save_every, p, c, ctrl,
                     st = project_velocity(u, v, p, c, B, R)
                 if st != OK:
                     good = False
+                    failure = st
                     break
                 tt += h_sub
                 powers(u, v, tt, p, c, pw1)
@@ -526,17 +580,12 @@ def run(u, v, a, acc, work, t0, dt, n_steps, save_every, p, c, ctrl,
             a[:] = sa
             acc[:] = sacc
         if not ok:
-            stats[0] = NEWTON_FAILED
+            stats[0] = failure
             stats[5] = k_save
             return
         t = t0 + (s + 1) * dt
         stats[1] = s + 1
-        if save_every > 0 and (s + 1) % save_every == 0 and k_save < out_t.shape[0]:
-            energies(u, v, p, c, e2)
-            out_t[k_save] = t
-            out_u[k_save, :] = u
-            out_v[k_save, :] = v
-            out_e[k_save, 0], out_e[k_save, 1] = e2[0], e2[1]
-            out_e[k_save, 2], out_e[k_save, 3], out_e[k_save, 4] = work[0], work[1], work[2]
+        if save_every > 0 and (s + 1) % save_every == 0 and k_save < rec.t.shape[0]:
+            _save(k_save, t, dyn, p, c, rec, e2)
             k_save += 1
     stats[5] = k_save

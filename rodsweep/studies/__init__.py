@@ -1,17 +1,20 @@
-"""Study registry: study name -> :class:`StudySpec`.
+"""Studies: one module per study in this package, and the registry: study name ->
+:class:`StudySpec`.
 
-A study is a point function plus the list of sweep axes that define one of its points. The point
-functions and their result columns live in the physics modules and are imported lazily, by
-dotted path, so that ``rodsweep --help`` and config validation never import numba.
+A study is a point function plus the list of sweep axes that define one of its points. Each study
+module (``critical``, ``frequency``, ``basestate``, ``simulate``) is the only place that turns a
+validated study file into Scene / Solver objects, calls the solve layer and declares its
+``COLUMNS``. The registry names them by dotted path and imports them on first use, so that
+reading a study file never imports numba (a registry entry is a plug-in point, not an arrow up).
 
-Contract for a point function (``run_point(point, settings) -> dict``):
+Contract for a point function (``run_point(point, study) -> dict``):
 
 * ``point``: a dict whose keys are exactly ``spec.point_axes``, canonical values after alias
   resolution and collapse (``bc`` in cantilever | FF | PF; ``direction`` towards-fixed |
   away-from-fixed or ``None`` for FF; ``slack`` float or ``None`` for the cantilever; ``drag``
   none | stokes | morrison; ``F`` float N/m; ``method`` linear | bisection);
-* ``settings``: a JSON-able dict with the resolved sections ``rod``, ``force``, ``solver``,
-  ``perturbation``, ``output`` (see ``configs/schema.md``);
+* ``study``: the frozen, validated :class:`rodsweep.schema.StudyFile` (typed sections ``rod``,
+  ``force``, ``solver``, ``perturbation``, ``output``; every default already filled in);
 * returns a dict ``{column name: float | int | str}`` covering (a subset of) the module's
   ``COLUMNS``; missing columns stay NaN / -1 / ""; an unknown key fails the point. The optional
   key ``"_arrays"`` maps names to numpy arrays stored per point (``store.write_arrays``);
@@ -87,7 +90,9 @@ class StudySpec:
     point_axes: tuple[str, ...]
     run_point: str
     columns_from: str
-    warm_up: str = "rodsweep.integrate:warm_up"
+    warm_up: str = "rodsweep.solve.integrate:warm_up"
+    help: str = ""
+    example: str = ""
     axis_defaults: tuple[tuple[str, object], ...] = ()
 
     def __post_init__(self):
@@ -145,12 +150,24 @@ def get(name: str) -> StudySpec:
         raise KeyError(f"unknown study {name!r}; allowed: {', '.join(_REGISTRY)}") from None
 
 
-register(StudySpec("critical", ("bc", "direction", "slack", "drag", "method"),
-                   "rodsweep.critical:run_point", "rodsweep.critical:COLUMNS"))
-register(StudySpec("frequency", _AXES5, "rodsweep.frequency:run_point",
-                   "rodsweep.frequency:COLUMNS", axis_defaults=(("F", 20.0),)))
-register(StudySpec("basestate", ("bc", "slack", "direction", "drag", "F"),
-                   "rodsweep.base_state:run_point", "rodsweep.base_state:COLUMNS",
-                   axis_defaults=(("F", 0.0),)))
-register(StudySpec("simulate", _AXES5, "rodsweep.integrate:run_point",
-                   "rodsweep.integrate:COLUMNS", axis_defaults=(("F", 20.0),)))
+register(StudySpec(
+    "critical", ("bc", "direction", "slack", "drag", "method"),
+    "rodsweep.studies.critical:run_point", "rodsweep.studies.critical:COLUMNS",
+    help="Critical follower force F_cr (N/m) per end condition, slack, direction and drag.",
+    example="rodsweep critical configs/quickstart.yaml -j 2 -o crit.h5"))
+register(StudySpec(
+    "frequency", _AXES5, "rodsweep.studies.frequency:run_point",
+    "rodsweep.studies.frequency:COLUMNS", axis_defaults=(("F", 20.0),),
+    help="Flapping frequency (Hz) against the follower force F above threshold.",
+    example="rodsweep frequency configs/smoke-frequency.yaml -j 2 -o freq.h5"))
+register(StudySpec(
+    "basestate", ("bc", "slack", "direction", "drag", "F"),
+    "rodsweep.studies.basestate:run_point", "rodsweep.studies.basestate:COLUMNS",
+    axis_defaults=(("F", 0.0),),
+    help="Pre-stressed equilibrium shapes (x, y, tension along s) and bending energy per slack.",
+    example="rodsweep basestate configs/paper/fig1.yaml -o base.h5"))
+register(StudySpec(
+    "simulate", _AXES5, "rodsweep.studies.simulate:run_point",
+    "rodsweep.studies.simulate:COLUMNS", axis_defaults=(("F", 20.0),),
+    help="Time integration of single scenes: energies, shapes and point trajectories.",
+    example="rodsweep simulate configs/paper/fig4.yaml -o run.h5"))

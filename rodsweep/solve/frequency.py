@@ -9,7 +9,8 @@ ambiguous, two consecutive windows with the same FFT frequency (0.2%) and amplit
 :func:`_steady_start`. Until the signal is steady the run is
 extended by ``t_end`` at a time up to ``t_max``. The frequency is then measured by
 :func:`rodsweep.observables.frequency_fft` over the steady part (at most the last ``window``
-seconds; the paper used 40 s), cross-checked by the mean zero-crossing period, and the
+seconds; the paper used 40 s); the mean zero-crossing period of the same window is reported
+beside it (``period_zc``, a diagnostic of the same signal, not an independent check), and the
 cycle-averaged follower power and drag dissipation are compared over whole cycles.
 """
 
@@ -21,31 +22,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from rodsweep import observables as obs
-from rodsweep.base_state import base_state, state_at_force, static_branch
-from rodsweep.integrate import Solver, integrate, rest_state, solver_from_settings
-from rodsweep.model.scene import Scene, scene_from_point
+from rodsweep.model.scene import Scene
+from rodsweep.model.solver import Solver
+from rodsweep.model.state import rest_state
+from rodsweep.solve.branches import state_at_force, static_branch
+from rodsweep.solve.integrate import integrate
 
 SIGNAL_S = 0.75
 #: an oscillation of the signal point smaller than this fraction of L is not flapping: the kicked
 #: base state of a stable scene rings at ~1e-7 L (flapping amplitudes are ~0.1 L)
 MIN_AMPLITUDE = 1e-3
-
-COLUMNS = (
-    ("frequency_hz", "f8", "Hz", "flapping frequency (FFT)"),
-    ("omega", "f8", "rad/s", "flapping angular frequency"),
-    ("Omega", "f8", "1", "omega sqrt(m L^4 / EI)"),
-    ("period_zc", "f8", "s", "mean period from upward mean crossings"),
-    ("amplitude", "f8", "m", "half the transverse range of the point s = 0.75 L"),
-    ("cycles", "f8", "1", "periods in the analysed window"),
-    ("quality", "str", "", "periodic | not-oscillating | not-periodic | too-few-cycles | transient | not-steady"),
-    ("spread", "f8", "1", "spectral power outside the harmonic lines"),
-    ("t_steady", "f8", "s", "time from which the oscillation is steady"),
-    ("t_total", "f8", "s", "time integrated"),
-    ("P_follower", "f8", "W", "cycle-averaged power of the follower force"),
-    ("P_drag", "f8", "W", "cycle-averaged drag dissipation"),
-    ("power_balance", "f8", "1", "(P_follower - P_drag) / P_follower over whole cycles"),
-    ("start", "str", "", "base-under-F | base-at-F0"),
-)
 
 
 @dataclass
@@ -76,9 +62,8 @@ def _concat(trs):
     return out
 
 
-def measure(scene: Scene, base_u: np.ndarray, *, solver: Solver, t_end: float = 40.0,
-            t_max: float = 400.0, window: float = 40.0, save_dt: float = 0.05,
-            s_points=(0.25, 0.5, 0.75)) -> FrequencyResult:
+def measure(scene: Scene, base_u: np.ndarray, *, solver: Solver, t_end: float, t_max: float,
+            save_dt: float, window: float = 40.0, s_points=(0.25, 0.5, 0.75)) -> FrequencyResult:
     """Integrate to a steady limit cycle and measure it (see the module docstring)."""
     branch = static_branch(scene, base_u, F_max=scene.F, stop_at_fold=True)
     u = state_at_force(scene, base_u, scene.F, branch=branch)
@@ -113,7 +98,7 @@ def measure(scene: Scene, base_u: np.ndarray, *, solver: Solver, t_end: float = 
     P_F = P_D = float("nan")
     if quality == "periodic" and zc.n_periods >= 1:
         # whole cycles between the first and last upward crossings of the window mean
-        tc = _crossings(t[sel], y[sel])
+        tc = obs.upward_crossings(t[sel], y[sel])
         a, b = tc[0], tc[-1]
         P_F = (np.interp(b, t, data["W_F"]) - np.interp(a, t, data["W_F"])) / (b - a)
         P_D = (np.interp(b, t, data["D"]) - np.interp(a, t, data["D"])) / (b - a)
@@ -139,62 +124,3 @@ def _steady_start(t, y, window) -> float:
             and abs(ea.amplitude / eb.amplitude - 1) < 1e-2:
         return float(t[a][0])
     return float("nan")
-
-
-def _crossings(t, y):
-    d = y - y.mean()
-    k = np.nonzero((d[:-1] < 0) & (d[1:] >= 0))[0]
-    return t[k] - d[k] * (t[k + 1] - t[k]) / (d[k + 1] - d[k])
-
-
-def run_point(point: dict, settings: dict) -> dict:
-    """One row of the ``frequency`` study (see COLUMNS)."""
-    scene = scene_from_point(point, settings)
-    solver = solver_from_settings(settings)
-    sv, out = settings.get("solver", {}), settings.get("output", {})
-    eq = base_state(scene, solver.n_elements)
-    res = measure(scene, eq.u, solver=solver, t_end=float(sv.get("t_end", 40.0)),
-                  t_max=float(sv.get("t_max", 400.0)), save_dt=float(out.get("save_dt", 0.05)),
-                  s_points=tuple(out.get("points", (0.25, 0.5, 0.75))))
-    e = res.estimate
-    t = res.trajectory["t"]
-    row = {"frequency_hz": e.freq_hz if res.quality == "periodic" else float("nan"),
-           "omega": e.omega if res.quality == "periodic" else float("nan"),
-           "period_zc": res.period_zc, "amplitude": e.amplitude, "cycles": e.cycles,
-           "quality": res.quality, "spread": e.spread, "t_steady": res.t_steady,
-           "t_total": float(t[-1] - t[0]), "P_follower": res.P_follower, "P_drag": res.P_drag,
-           "power_balance": res.power_balance, "start": res.start}
-    row["Omega"] = row["omega"] * scene.rod.time_scale
-    if out.get("traces", False):
-        d = res.trajectory
-        step = max(1, len(t) // 4000)
-        row["_arrays"] = {k: d[k][::step] for k in ("t", "E_B", "E_K", "W_F", "D")}
-        row["_arrays"]["y_signal"] = d["y"][::step, int(round(SIGNAL_S * solver.n_elements))]
-    if res.quality != "periodic":
-        row["_log"] = f"F = {scene.F:g} N/m: {res.quality}"
-    return row
-
-
-def power_laws(table: dict, *, F_min: float = 0.0, F_max: float = math.inf) -> list[dict]:
-    """Fit frequency ~ F^b per curve (bc, direction, slack, drag) of a ``frequency`` table over
-    F_min <= F <= F_max, using rows whose quality is "periodic". Least squares in log-log
-    (:func:`rodsweep.observables.power_law_fit`); returns one dict per curve with the exponent,
-    its standard error, the prefactor (Hz at F = 1 N/m) and the number of points."""
-    rows = []
-    keys = ("bc", "direction", "slack", "drag")
-
-    def key(i):   # NaN (a collapsed slack) must compare equal to itself
-        return tuple(None if isinstance(v, float) and math.isnan(v) else v
-                     for v in (table[k][i] for k in keys))
-    labels = [key(i) for i in range(len(table["F"]))]
-    for curve in dict.fromkeys(labels):
-        sel = np.array([lab == curve for lab in labels])
-        sel &= (table["quality"] == "periodic") & (table["F"] >= F_min) & (table["F"] <= F_max)
-        if sel.sum() < 2:
-            continue
-        fit = obs.power_law_fit(table["F"][sel], table["frequency_hz"][sel])
-        rows.append({**dict(zip(keys, curve)), "exponent": fit.exponent,
-                     "exponent_stderr": fit.exponent_stderr, "prefactor_hz": fit.prefactor,
-                     "n": fit.n, "F_lo": float(table["F"][sel].min()),
-                     "F_hi": float(table["F"][sel].max())})
-    return rows

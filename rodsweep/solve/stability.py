@@ -17,8 +17,10 @@ import numpy as np
 import scipy.linalg as sla
 from scipy.optimize import brentq
 
-from rodsweep.base_state import jacobian, newton_static, static_branch
 from rodsweep.model.scene import Scene
+from rodsweep.model.state import jacobian
+from rodsweep.solve.branches import static_branch
+from rodsweep.solve.statics import newton_static
 
 
 @dataclass(frozen=True)
@@ -75,10 +77,12 @@ def spectrum(scene: Scene, u: np.ndarray) -> Spectrum:
 class Onset:
     """Where the static branch loses stability.
 
-    kind: "hopf" (complex pair crosses; ``omega`` its angular frequency, rad/s), "fold" (the
-    branch turns back: a real eigenvalue through zero; omega NaN) or "none" (stable up to
-    ``F_searched``). F in N/m; F_lo/F_hi the final bracket. ``linear_drag`` says whether the
-    linearization contains drag (False for none and Morrison).
+    kind: "hopf" (a complex pair crosses; ``omega`` its angular frequency, rad/s),
+    "divergence" (a real eigenvalue crosses on the branch without a turning point), "fold" (the
+    branch turns back: a real eigenvalue through zero; omega NaN), "unstable-at-zero" (the
+    F = 0 state is already unstable) or "none" (stable up to ``F_searched``). F in N/m;
+    F_lo/F_hi the final bracket. ``linear_drag`` says whether the linearization contains drag
+    (False for none and Morrison).
     """
 
     kind: str

@@ -32,39 +32,21 @@ sigma_tol = 0.002 / T with T = sqrt(m L^4 / EI) (4e-4 1/s for Table 1).
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from rodsweep import observables as obs
-from rodsweep.base_state import base_state, state_at_force, static_branch
-from rodsweep.integrate import Solver, integrate, rest_state, solver_from_settings
-from rodsweep.model.scene import Scene, scene_from_point
-from rodsweep.stability import onset as linear_onset
+from rodsweep.model.scene import Perturbation, Scene
+from rodsweep.model.solver import Solver
+from rodsweep.model.state import rest_state
+from rodsweep.solve.branches import state_at_force, static_branch
+from rodsweep.solve.integrate import integrate
 
 A_BIG = 0.02
 GROWTH_FACTOR = 4.0
 SIGNAL_S = 0.75
-
-COLUMNS = (
-    ("F_cr", "f8", "N/m", "critical follower force density"),
-    ("F_cr_lo", "f8", "N/m", "final bracket, lower end (stable)"),
-    ("F_cr_hi", "f8", "N/m", "final bracket, upper end (flapping / unstable)"),
-    ("F_cr_norm", "f8", "1", "F_cr L^3 / EI"),
-    ("onset", "str", "", "hopf | fold | divergence | none | undecided"),
-    ("omega_onset", "f8", "rad/s", "angular frequency at onset (Hopf)"),
-    ("Omega_onset", "f8", "1", "omega_onset sqrt(m L^4 / EI)"),
-    ("F_searched", "f8", "N/m", "largest force searched"),
-    ("F_off", "f8", "N/m", "lowest force at which flapping persisted on the way down"),
-    ("F_off_lo", "f8", "N/m", "first force on the way down where flapping stopped"),
-    ("n_runs", "i8", "1", "time integrations (bisection) or eigen-solves (linear)"),
-    ("linear_drag", "i8", "1", "1 if the linearization contains drag"),
-    ("E_B0", "f8", "J", "bending energy of the F = 0 base state"),
-    ("evidence", "str", "", "JSON list of the runs: F, verdict, growth rate, amplitude, time"),
-)
-
 
 @dataclass
 class RunEvidence:
@@ -91,7 +73,7 @@ def _point_index(N: int) -> int:
 
 
 def classify(scene: Scene, u_start: np.ndarray, *, solver: Solver, t_end: float, t_max: float,
-             save_dt: float = 0.05, start: str = "base-under-F", state=None) -> RunEvidence:
+             save_dt: float, start: str = "base-under-F", state=None) -> RunEvidence:
     """Integrate and classify one run at ``scene.F`` (see the module docstring).
     ``state`` continues an earlier run (the downward sweep) instead of starting at rest."""
     T = scene.rod.time_scale
@@ -193,9 +175,8 @@ class Threshold:
     F_off_lo: float = float("nan")
 
 
-def bisect_threshold(scene: Scene, base_u: np.ndarray, *, solver: Solver, bracket=(0.5, 40.0),
-                     rtol: float = 0.005, F_max: float = 100.0, t_end: float = 40.0,
-                     t_max: float = 400.0, save_dt: float = 0.05,
+def bisect_threshold(scene: Scene, base_u: np.ndarray, *, solver: Solver, bracket: tuple,
+                     rtol: float, F_max: float, t_end: float, t_max: float, save_dt: float,
                      downward: bool = False) -> Threshold:
     """F_cr by bisection on F over classified time integrations, expanding ``bracket`` when it
     does not straddle the threshold (down by halves to bracket[0]/64, up by doubling to F_max).
@@ -267,7 +248,7 @@ def _downward(scene, ev_hi, *, solver, t_end, t_max, save_dt, runs, factor=0.97,
     last_flapping = F
     for _ in range(max_stages):
         F *= factor
-        ev = classify(scene.with_(F=F, perturbation=type(scene.perturbation)(0.0, 0.5)), None,
+        ev = classify(scene.with_(F=F, perturbation=Perturbation(0.0, 0.5)), None,
                       solver=solver, t_end=t_end, t_max=max(t_end, t_max / 4), save_dt=save_dt,
                       start="downward", state=st.copy())
         runs.append(ev)
@@ -275,37 +256,3 @@ def _downward(scene, ev_hi, *, solver, t_end, t_max, save_dt, runs, factor=0.97,
             return last_flapping, F
         last_flapping, st = F, ev.final
     return last_flapping, float("nan")
-
-
-def run_point(point: dict, settings: dict) -> dict:
-    """One row of the ``critical`` study (see COLUMNS)."""
-    scene = scene_from_point({**point, "F": 0.0}, settings)
-    solver = solver_from_settings(settings)
-    force, sv = settings.get("force", {}), settings.get("solver", {})
-    eq = base_state(scene, solver.n_elements)
-    Fs, T = scene.rod.force_scale, scene.rod.time_scale
-    F_max = float(force.get("F_max", 100.0))
-    row = {"E_B0": eq.summary()["E_B"], "F_searched": F_max,
-           "linear_drag": int(scene.drag == "stokes")}
-    if point.get("method", "linear") == "linear":
-        on = linear_onset(scene, eq.u, F_max=F_max)
-        row.update(F_cr=on.F, F_cr_lo=on.F_lo, F_cr_hi=on.F_hi, onset=on.kind,
-                   omega_onset=on.omega, n_runs=on.evaluations, F_searched=on.F_searched)
-        row["evidence"] = ("linearization about rest has no drag term (Morrison drag is "
-                           "quadratic in the velocity)" if scene.drag == "morrison" else
-                           "linearization about rest includes drag" if scene.drag == "stokes"
-                           else "no drag")
-    else:
-        th = bisect_threshold(scene, eq.u, solver=solver, bracket=tuple(force.get("bracket", (0.5, 40.0))),
-                              rtol=float(force.get("rtol", 0.005)), F_max=F_max,
-                              t_end=float(sv.get("t_end", 40.0)), t_max=float(sv.get("t_max", 400.0)),
-                              save_dt=float(settings.get("output", {}).get("save_dt", 0.05)),
-                              downward=bool(force.get("downward", False)))
-        row.update(F_cr=th.F_cr, F_cr_lo=th.F_lo, F_cr_hi=th.F_hi, onset=th.onset,
-                   omega_onset=th.omega, n_runs=len(th.runs), F_off=th.F_off, F_off_lo=th.F_off_lo,
-                   evidence=json.dumps([r.as_dict() for r in th.runs]))
-        if th.status != "ok":
-            row["_log"] = f"bisection: {th.status}"
-    row["F_cr_norm"] = row["F_cr"] / Fs
-    row["Omega_onset"] = row["omega_onset"] * T
-    return row

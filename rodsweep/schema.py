@@ -1,0 +1,203 @@
+"""The study-file schema: frozen pydantic models, one per section, each field with its default
+and its limit. This is the one home of every study default (the library objects Rod and Solver
+give theirs to the schema) and ``configs/schema.md`` is tested against it. Light: no numba, no
+YAML (that is :mod:`rodsweep.config`).
+
+PyYAML reads YAML 1.1, where ``1e-3`` (no dot) is a *string*: number fields therefore accept
+strings that ``float()`` understands.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal, Optional, Union
+
+import numpy as np
+from pydantic import (BaseModel, BeforeValidator, ConfigDict, Discriminator, Field, StrictBool,
+                      Tag, field_validator, model_validator)
+
+from rodsweep.limits import N_MIN, RHO_INF_MAX, RHO_INF_MIN, SLACK_MAX
+from rodsweep.model.scene import Perturbation, Rod
+from rodsweep.model.solver import Solver
+from rodsweep.names import BC_ALIASES, DIRECTION_ALIASES, DRAG_NAMES, METHOD_NAMES
+
+#: sweep axes of every study and their defaults where a study sets none
+AXIS_DEFAULTS = {"bc": "FF", "direction": "towards-fixed", "slack": 0.3, "drag": "morrison",
+                 "F": 20.0, "method": "linear"}
+TAGS = ("scalar", "list", "range")
+
+
+def _number(value: Any) -> Any:
+    if isinstance(value, bool):
+        raise ValueError("Input should be a number, not a boolean")
+    if isinstance(value, str):
+        try:
+            return float(value)
+        except ValueError:
+            raise ValueError("Input should be a number") from None
+    return value
+
+
+Num = Annotated[float, BeforeValidator(_number), Field(allow_inf_nan=False)]
+Pos = Annotated[Num, Field(gt=0)]
+NonNeg = Annotated[Num, Field(ge=0)]
+Fraction = Annotated[Num, Field(ge=0, le=1)]
+Slack = Annotated[Num, Field(ge=0, le=SLACK_MAX)]
+Int = Annotated[int, Field(strict=True)]
+BCName = Literal[tuple(BC_ALIASES)]
+DirectionName = Literal[tuple(DIRECTION_ALIASES)]
+DragName = Literal[DRAG_NAMES]
+MethodName = Literal[METHOD_NAMES]
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Range(_Model):
+    num: Annotated[Int, Field(ge=1)]
+    spacing: Literal["linear", "log"] = "linear"
+
+    @model_validator(mode="after")
+    def _log_needs_positive(self):
+        if self.spacing == "log" and not (self.start > 0 and self.stop > 0):
+            raise ValueError("spacing: log needs start > 0 and stop > 0")
+        return self
+
+    def values(self) -> list[float]:
+        space = np.geomspace if self.spacing == "log" else np.linspace
+        return [float(f"{v:.12g}") for v in space(self.start, self.stop, self.num)]
+
+
+class SlackRange(Range):
+    start: Slack
+    stop: Slack
+
+
+class ForceRange(Range):
+    start: NonNeg
+    stop: NonNeg
+
+
+def _kind(value: Any) -> str:
+    return "list" if isinstance(value, list) else "range" if isinstance(value, dict) else "scalar"
+
+
+def _axis(elem, rng=None):
+    parts = [Annotated[elem, Tag("scalar")], Annotated[list[elem], Field(min_length=1), Tag("list")]]
+    if rng is not None:
+        parts.append(Annotated[rng, Tag("range")])
+        return Optional[Annotated[Union[tuple(parts)], Discriminator(_kind)]]
+    return Optional[Annotated[Union[tuple(parts)],
+                              Discriminator(lambda v: _kind(v) if isinstance(v, list) else "scalar")]]
+
+
+#: segments N where a study's default differs from Solver's: the basestate study meets 1e-4
+#: against the exact elastica at 200 (docs/performance.md); dynamic studies use 50, the knee of
+#: the work-precision chart
+DEFAULT_N_ELEMENTS = {"basestate": 200}
+_ROD, _SOLVER = Rod(), Solver()
+
+
+class RodModel(_Model):
+    """Overrides of the paper's Table 1, SI units (defaults: :class:`rodsweep.model.scene.Rod`)."""
+
+    L: Pos = _ROD.L
+    d: Pos = _ROD.d
+    m: Pos = _ROD.m
+    E: Pos = _ROD.E
+    G: Pos = _ROD.G
+    I: Pos = _ROD.I
+    I3: Pos = _ROD.I3
+    Cn: NonNeg = _ROD.Cn
+    Ct: NonNeg = _ROD.Ct
+    rho_f: Pos = _ROD.rho_f
+    rotary_inertia: StrictBool = _ROD.rotary_inertia
+
+    def build(self) -> Rod:
+        return Rod(**self.model_dump())
+
+
+class SweepModel(_Model):
+    """Sweep axes; ``None`` means the study default. The sweep is their Cartesian product."""
+
+    bc: _axis(BCName) = None
+    direction: _axis(DirectionName) = None
+    slack: _axis(Slack, SlackRange) = None
+    drag: _axis(DragName) = None
+    F: _axis(NonNeg, ForceRange) = None
+    method: _axis(MethodName) = None
+
+
+class ForceModel(_Model):
+    bracket: tuple[NonNeg, NonNeg] = (0.5, 40.0)
+    rtol: Annotated[Num, Field(gt=0, lt=0.5)] = 0.005
+    F_max: Pos = 100.0
+    downward: StrictBool = False
+
+    @field_validator("bracket")
+    @classmethod
+    def _ordered(cls, value):
+        if not value[0] < value[1]:
+            raise ValueError("bracket must be [lo, hi] with lo < hi (N/m)")
+        return value
+
+
+class SolverModel(_Model):
+    #: filled in by StudyFile from DEFAULT_N_ELEMENTS (else Solver's) when the file omits it
+    n_elements: Annotated[Int, Field(ge=N_MIN)] = _SOLVER.n_elements
+    dt: Pos = _SOLVER.dt
+    rho_inf: Annotated[Num, Field(ge=RHO_INF_MIN, le=RHO_INF_MAX)] = _SOLVER.rho_inf
+    t_end: Pos = 40.0
+    t_max: Pos = 400.0
+    newton_tol: Pos = _SOLVER.newton_tol
+    max_newton: Annotated[Int, Field(ge=1)] = _SOLVER.max_newton
+
+    def build(self) -> Solver:
+        return Solver(n_elements=self.n_elements, dt=self.dt, rho_inf=self.rho_inf,
+                      newton_tol=self.newton_tol, max_newton=self.max_newton)
+
+
+class PerturbationModel(_Model):
+    amplitude: Num = 1e-3
+    duration: Pos = 0.5
+
+    def build(self) -> Perturbation:
+        return Perturbation(amplitude=self.amplitude, duration=self.duration)
+
+
+class OutputModel(_Model):
+    path: Optional[str] = None
+    save_dt: Pos = 0.05
+    points: Annotated[list[Fraction], Field(min_length=1)] = [0.25, 0.5, 0.75]
+    traces: StrictBool = False
+
+
+class StudyFile(_Model):
+    """The whole study file."""
+
+    study: str
+    description: str = ""
+    rod: RodModel = RodModel()
+    sweep: SweepModel = SweepModel()
+    force: ForceModel = ForceModel()
+    solver: SolverModel = SolverModel()
+    perturbation: PerturbationModel = PerturbationModel()
+    output: OutputModel = OutputModel()
+
+    @model_validator(mode="before")
+    @classmethod
+    def _study_default_n(cls, data):
+        """The study's own default number of segments, where the file gives none."""
+        if isinstance(data, dict) and isinstance(data.get("study"), str):
+            solver = data.get("solver")
+            if solver is None or (isinstance(solver, dict) and "n_elements" not in solver):
+                n = DEFAULT_N_ELEMENTS.get(data["study"], _SOLVER.n_elements)
+                data = {**data, "solver": {**(solver or {}), "n_elements": n}}
+        return data
+
+
+#: section path -> its model (for "unknown key; allowed: ..." messages)
+SECTION_MODELS = {(): StudyFile, ("rod",): RodModel, ("sweep",): SweepModel,
+                  ("force",): ForceModel, ("solver",): SolverModel,
+                  ("perturbation",): PerturbationModel, ("output",): OutputModel,
+                  ("sweep", "slack"): SlackRange, ("sweep", "F"): ForceRange}
