@@ -326,3 +326,144 @@ def test_planar_scene_stays_planar_and_matches_rod2d(case):
     (dr1, dE1), (dr2, dE2) = diffs
     assert dr1 < (3e-5 if case == "cantilever" else 3e-3)
     assert 2.8 < dr1 / dr2 < 5.0 and 2.8 < dE1 / dE2 < 5.0   # the O(h^2) scheme difference
+
+
+# ----------------------------------------------------------------------- linear spectrum
+def _omegas(sp):
+    """Positive angular frequencies (rad/s), sorted."""
+    w = sp.mu.imag
+    return np.sort(w[w > 1e-9])
+
+
+def _straight(bc, N):
+    """The straight rod between its ends at rest, F = 0: an exact equilibrium with zero
+    multipliers (at slack 0 the tension of a taut rod is not unique, so no Newton here)."""
+    sc = paper_scene(bc, slack=0.0)
+    u = M.straight_state3d(sc, N).u
+    R, _ = M.jacobian3d(sc, u)
+    assert np.abs(R).max() < 1e-14
+    return sc, u
+
+
+@pytest.mark.parametrize("bc,beta", [("cantilever", (1.8751, 4.6941)), ("FF", (4.7300, 7.8532)),
+                                     ("PF", (3.9266, 7.0686))])
+def test_bending_frequencies_in_and_out_of_plane(bc, beta):
+    """beta_n L of the straight rod (physics.md table) from both blocks, Richardson-extrapolated
+    from N = 20, 40 (the scheme is O(h^2)); out-of-plane = in-plane for I1 = I2, and the
+    out-of-plane frequencies scale by sqrt(I1/I2) otherwise (in-plane bending is about d2 = e_z,
+    stiffness EI2)."""
+    got = {}
+    for N in (20, 40):
+        sc, u = _straight(bc, N)
+        ip, op = M.planar_spectra3d(sc, u)
+        bi = np.sqrt(_omegas(ip)[:2] * T)
+        bo = np.sqrt(_omegas(op)[:2] * T)   # torsion starts at 617 rad/s: above these
+        assert np.allclose(bi, bo, rtol=1e-6, atol=0)   # rounding: torsion at 1e4 rad/s
+        got[N] = bi
+        ip2, op2 = M.planar_spectra3d(sc, u, I1=0.6 * ROD.I)
+        ratio = _omegas(op2)[:2] / _omegas(ip2)[:2]
+        assert np.allclose(ratio, math.sqrt(0.6), rtol=2e-6)
+    extrap = got[40] + (got[40] - got[20]) / 3
+    assert np.allclose(extrap, beta, rtol=2e-4)
+    assert np.all(np.abs(got[40] / np.array(beta) - 1) < 3e-3)
+
+
+def test_torsional_frequencies_clamped_free():
+    """omega_k = (2k-1) pi/(2L) sqrt(GJ/(rho J)) (physics.md section 8; 617.4 rad/s for k = 1);
+    the discrete chain with the clamp's half-segment ghost has exactly
+    omega_k = (2/h) sqrt(GJ/rhoJ) sin((2k-1) pi/(4N))."""
+    N = 40
+    sc, u = _straight("cantilever", N)
+    _, op = M.planar_spectra3d(sc, u)
+    w = _omegas(op)
+    rho = ROD.m / (math.pi * ROD.d**2 / 4)
+    c = math.sqrt(ROD.G * ROD.I3 / (rho * ROD.I3))
+    h = ROD.L / N
+    for k in (1, 2, 3):
+        exact = (2 * k - 1) * math.pi / (2 * ROD.L) * c
+        discrete = 2 / h * c * math.sin((2 * k - 1) * math.pi / (4 * N))
+        near = w[np.argmin(np.abs(w - discrete))]
+        assert abs(near / discrete - 1) < 1e-9
+        assert abs(near / exact - 1) < 2e-3 * k**2
+    assert abs(w[np.argmin(np.abs(w - 617.4))] - 617.4) < 0.1
+
+
+def _leipholz(N, bracket=(39.0, 40.5), **kw):
+    """In-plane Hopf of the straight cantilever under distributed follower load: (F_cr L^3/EI,
+    spectra(f) -> (in-plane, out-of-plane))."""
+    sc0 = paper_scene("cantilever")
+    u0 = M.straight_state3d(sc0, N).u
+
+    def spectra(f):
+        sc = sc0.with_(F=f * FS)
+        u, ok, _ = M.newton_static3d(sc, u0, **kw)
+        assert ok
+        return M.planar_spectra3d(sc, u, **kw)
+
+    Fc = brentq(lambda f: spectra(f)[0].growth_rate() * T - 1e-7, *bracket, xtol=1e-8)
+    return Fc, spectra
+
+
+def _check_double_hopf(Fi, spectra):
+    """The out-of-plane pair crosses within 1e-6 relative of the in-plane one, at the same
+    frequency."""
+    ip_lo, op_lo = spectra(Fi * (1 - 1e-6))
+    ip_hi, op_hi = spectra(Fi * (1 + 1e-6))
+    assert op_lo.growth_rate() * T < 1e-7 < op_hi.growth_rate() * T
+    assert ip_lo.growth_rate() * T < 1e-7 < ip_hi.growth_rate() * T
+    wi, wo = abs(ip_hi.rightmost.imag), abs(op_hi.rightmost.imag)
+    assert abs(wo / wi - 1) < 1e-6
+    return wi
+
+
+def test_leipholz_onset_from_3d_spectrum():
+    """Leipholz column (cantilever, distributed follower load; F_cr L^3/EI = 40.05, Omega =
+    11.03, physics.md table) at N = 20: measured 39.57 / 10.98 (O(h^2) low); for I1 = I2 the
+    out-of-plane pair crosses at the same F and omega (a double Hopf, physics.md section 8)."""
+    Fi, spectra = _leipholz(20, bracket=(39.0, 40.0))
+    wi = _check_double_hopf(Fi, spectra)
+    assert abs(Fi / 40.05 - 1) < 0.015 and abs(wi * T / 11.03 - 1) < 0.01
+
+
+@pytest.mark.slow
+def test_leipholz_onset_richardson():
+    """N = 20 and 40 extrapolated (h^2): measured 40.05 / 11.03 to 1e-3."""
+    res = {}
+    for N, br in ((20, (39.0, 40.0)), (40, (39.5, 40.3))):
+        Fi, spectra = _leipholz(N, bracket=br)
+        res[N] = np.array([Fi, _check_double_hopf(Fi, spectra) * T])
+    ex = res[40] + (res[40] - res[20]) / 3
+    assert abs(ex[0] / 40.05 - 1) < 1e-3 and abs(ex[1] / 11.03 - 1) < 1e-3
+
+
+def test_leipholz_onset_splits_when_I1_differs():
+    """Out-of-plane bending has stiffness EI1: with I1 = 0.7 I2 the in-plane Hopf stays, the
+    out-of-plane one moves to 0.7 F_cr (F_cr scales with the stiffness) with frequency ratio
+    sqrt(0.7)."""
+    N = 20
+    F0, _ = _leipholz(N, bracket=(39.0, 40.0))
+    Fi, spectra = _leipholz(N, bracket=(39.0, 40.0), I1=0.7 * ROD.I)
+    assert abs(Fi / F0 - 1) < 1e-6
+    _, op_lo = spectra(0.7 * F0 * (1 - 1e-4))
+    _, op_hi = spectra(0.7 * F0 * (1 + 1e-4))
+    assert op_lo.growth_rate() * T < 1e-7 < op_hi.growth_rate() * T
+    ip, op = spectra(F0 * (1 + 1e-6))
+    assert abs(abs(op_hi.rightmost.imag) / abs(ip.rightmost.imag) - math.sqrt(0.7)) < 1e-3
+
+
+def test_chord_rotation_is_recognised_as_neutral():
+    """About a buckled FF or PF (spherical pin) state of a round rod the rigid rotation about
+    the chord is an exact zero mode of the out-of-plane block: it is deflated (two zeros without
+    damping, one with Stokes drag) and the remaining spectrum is stable. With a hinge pin, or
+    I1 != I2, there is no such mode."""
+    N = 20
+    u = buckled_ff(0.3, N)
+    sc = paper_scene("FF", slack=0.3)
+    ip, op = M.planar_spectra3d(sc, u)
+    assert len(op.neutral) == 2
+    assert op.growth_rate() * T < 1e-8 and ip.growth_rate() * T < 1e-8
+    assert np.abs(op.mu).min() * T > 1e-3            # nothing else near zero
+    _, opS = M.planar_spectra3d(sc.with_(drag="stokes"), u)
+    assert len(opS.neutral) == 1 and opS.growth_rate() < 0
+    _, op2 = M.planar_spectra3d(sc, u, I1=0.7 * ROD.I)
+    assert len(op2.neutral) == 0 and np.abs(op2.mu).min() * T > 1e-3
