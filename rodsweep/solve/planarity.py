@@ -1,0 +1,289 @@
+"""Does the planar answer hold? Out-of-plane stability of planar static states and planar cycles,
+measured with the 3D rod model (:mod:`rodsweep.model.rod3d`), physics.md section 8.
+
+About a planar state the reflection z -> -z splits the 3D linearization into the in-plane block
+(the planar model's) and the out-of-plane block (z, rotations about x and y, twist).
+
+* Static states (:func:`oop_static`, :func:`oop_onset`): the planar state is re-solved on the 3D
+  discretization (its planar equilibria differ from rod2d's by O(h^2): the discrete Darboux vector
+  is (2/h) sin(dtheta/2) instead of dtheta/h) and the out-of-plane block's spectrum gives
+  ``oop_growth`` (largest real part, 1/s) and ``oop_omega``. For a round rod held at both ends on
+  the chord (FF; PF with a spherical joint) the rigid rotation about the chord is an exact zero
+  mode; it is deflated, never reported as an instability. :func:`oop_onset` walks the planar
+  static branch and returns the first force where the out-of-plane block goes unstable.
+* Cycles (:func:`oop_floquet`): the Floquet multipliers of the out-of-plane block of the
+  monodromy of a planar periodic orbit. The orbit is first re-converged on the 3D discretization
+  (the embedded planar cycle integrated in 3D stays planar to rounding), then the out-of-plane
+  monodromy is applied matrix-free: a product M xi is one 3D integration over one period from the
+  orbit's state plus a small out-of-plane perturbation xi, minus the unperturbed one, divided by
+  its size. The z -> -z symmetry makes the out-of-plane response odd in xi, so this one-sided
+  difference has an O(eps^2) error. The largest multipliers come from ARPACK (scipy eigs)
+  on the reduced coordinates (an orthonormal basis of the linearized constraints, positions and
+  velocities), the approach of time-stepper Floquet analysis (e.g. Sanchez, Net, Garcia-Archilla
+  & Simo 2004, J. Comput. Phys. 201:13).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse.linalg as spla
+from scipy.optimize import brentq
+
+from rodsweep.model import rod3d as R3
+from rodsweep.model.scene import Scene
+from rodsweep.model.solver import Solver
+from rodsweep.model.state import State
+from rodsweep.solve.branches import static_branch
+from rodsweep.solve.statics import newton_static
+
+
+@dataclass(frozen=True)
+class Options3D:
+    """What the planar scene does not say about a 3D rod: second moments ``I1`` (out-of-plane
+    bending about d1) and ``I2`` (in-plane, about d2 = e_z), m^4, default the rod's I; ``pin``
+    of a pinned end: "spherical" (moment free about every axis) or "hinge" (rotation about e_z
+    only)."""
+
+    I1: float | None = None
+    I2: float | None = None
+    pin: str = "spherical"
+
+    def kw(self) -> dict:
+        return {"I1": self.I1, "I2": self.I2, "pin": self.pin}
+
+
+@dataclass(frozen=True)
+class OopStatic:
+    """Out-of-plane stability of one planar static state: ``growth`` (1/s, largest real part of
+    the out-of-plane block), ``omega`` (rad/s, |imaginary part| of that eigenvalue),
+    ``in_growth`` (the in-plane block's, for comparison with the planar model), ``n_neutral``
+    (exact symmetry modes removed), ``stable`` (growth below the tolerance 1e-7 / T)."""
+
+    growth: float
+    omega: float
+    in_growth: float
+    n_neutral: int
+    stable: bool
+
+
+def _rate_tol(scene: Scene) -> float:
+    return 1e-7 / scene.rod.time_scale
+
+
+def planar_to_3d(scene: Scene, u2d: np.ndarray, opts: Options3D, F: float | None = None):
+    """The 3D model's planar static state next to the rod2d state ``u2d`` (embedded, then
+    Newton on the 3D residual); ValueError if it does not converge."""
+    N = (u2d.shape[0] - 2) // 5
+    u3, ok, _ = R3.newton_static3d(scene, R3.embed_planar(u2d, N), F=F, **opts.kw())
+    if not ok:
+        raise ValueError("the planar state did not converge on the 3D discretization")
+    return u3
+
+
+def oop_static(scene: Scene, u2d: np.ndarray, opts: Options3D = Options3D()) -> OopStatic:
+    """Out-of-plane stability of the planar static state ``u2d`` of ``scene`` (at scene.F)."""
+    u3 = planar_to_3d(scene, u2d, opts)
+    ip, oop = R3.planar_spectra3d(scene, u3, **opts.kw())
+    mu = oop.mu[0] if oop.mu.size else complex(np.nan, np.nan)
+    tol = _rate_tol(scene)
+    return OopStatic(float(mu.real), abs(float(mu.imag)), float(ip.mu[0].real),
+                     int(oop.neutral.size), bool(mu.real <= tol))
+
+
+@dataclass(frozen=True)
+class OopOnset:
+    """First force on the planar static branch where the out-of-plane block goes unstable:
+    ``kind`` hopf | divergence | unstable-at-zero | none (stable up to ``F_searched``), ``F``
+    (N/m, to ``rtol``), ``omega`` (rad/s at a Hopf), ``evaluations`` (3D spectra computed)."""
+
+    kind: str
+    F: float
+    omega: float
+    F_searched: float
+    evaluations: int
+
+
+def oop_onset(scene: Scene, base_u: np.ndarray, *, F_max: float, opts: Options3D = Options3D(),
+              rtol: float = 1e-5, n_scan: int = 30) -> OopOnset:
+    """Walk the planar static branch from the F = 0 state ``base_u`` to ``F_max`` (or its first
+    fold) and locate the first out-of-plane loss of stability (bracket between branch points,
+    then Brent's method on the growth rate to ``rtol``)."""
+    ds = max(F_max / scene.rod.force_scale / n_scan, 0.05)
+    branch = static_branch(scene, base_u, F_max=F_max, ds=ds, max_ds=ds, stop_at_fold=True)
+    tol = _rate_tol(scene)
+    evals = 0
+
+    def check(F, guess):
+        nonlocal evals
+        u, ok, _ = newton_static(scene, guess, tol=1e-12, F=F)
+        if not ok:
+            return None
+        evals += 1
+        return oop_static(scene.with_(F=F), u, opts)
+
+    prev = None
+    last = branch.first_segment()
+    for k in range(last + 1):
+        res = check(float(branch.F[k]), branch.u[k])
+        if res is None:
+            continue
+        if res.growth > tol:
+            if prev is None:
+                return OopOnset("unstable-at-zero", float(branch.F[k]), res.omega, F_max, evals)
+            Fa, ua, Fb, ub = float(branch.F[prev]), branch.u[prev], float(branch.F[k]), branch.u[k]
+
+            def g(Fx):
+                t = (Fx - Fa) / (Fb - Fa)
+                r = check(Fx, (1 - t) * ua + t * ub)
+                return (r.growth - tol) if r is not None else 1.0
+            Fc = brentq(g, Fa, Fb, xtol=rtol * Fb, rtol=1e-12)
+            t = (Fc - Fa) / (Fb - Fa)
+            rc = check(Fc, (1 - t) * ua + t * ub)
+            hopf = rc is not None and rc.omega > 1e-6 / scene.rod.time_scale
+            return OopOnset("hopf" if hopf else "divergence", Fc,
+                            rc.omega if hopf else float("nan"), F_max, evals)
+        prev = k
+    searched = float(branch.F[last]) if last < len(branch.F) else F_max
+    return OopOnset("none", float("nan"), float("nan"), searched, evals)
+
+
+# --------------------------------------------------------------------------------- cycles
+def embed_state(state: State) -> R3.State3D:
+    """The 3D state of a planar dynamic state: z = 0, rotations about e_z with the angle rates
+    of ``state`` (dp/dt = (theta'/2) (-sin(theta/2), 0, 0, cos(theta/2))), multipliers from the
+    planar forces (made consistent when a 3D integration starts)."""
+    N = state.n_elements
+    u3 = R3.embed_planar(state.u, N)
+    v3 = np.zeros_like(u3)
+    nodes, seg = R3._idx(N)
+    n2 = np.concatenate([np.arange(N) * 5, [5 * N]])
+    v3[nodes] = state.v[n2]
+    v3[nodes + 1] = state.v[n2 + 1]
+    th = state.u[np.arange(N) * 5 + 2]
+    w = state.v[np.arange(N) * 5 + 2]
+    v3[seg + 3] = -0.5 * w * np.sin(th / 2)
+    v3[seg + 6] = 0.5 * w * np.cos(th / 2)
+    return R3.rest_state3d(u3, t=state.t, v=v3)
+
+
+@dataclass(frozen=True)
+class OopFloquet:
+    """Out-of-plane Floquet multipliers of a planar cycle: ``multipliers`` (the largest few,
+    by modulus), ``multiplier_max`` (largest modulus), ``stable`` (multiplier_max < 1 - tol),
+    ``period`` (s), ``products`` (3D period integrations used), ``planar_drift`` (largest
+    |z| / L of the unperturbed 3D period, a check that the orbit stays planar)."""
+
+    multipliers: np.ndarray
+    multiplier_max: float
+    stable: bool
+    period: float
+    products: int
+    planar_drift: float
+
+
+def _oop_basis(scene: Scene, u3: np.ndarray, opts: Options3D) -> tuple[np.ndarray, np.ndarray]:
+    """(slots, Z): the out-of-plane position/rotation slots of the kernel vector that move, and an
+    orthonormal basis Z of the null space of the linearized out-of-plane constraints there."""
+    Kf = R3.jacobian3d(scene, u3, ck=1.0, **opts.kw())[1].toarray()
+    q, cons, dyn = R3._sets(scene, u3, **opts.kw())
+    even, odd = R3._blocks(scene, u3, **opts.kw())
+    qo, co = q[odd[q]], cons[odd[cons]]
+    Z = sla.null_space(Kf[np.ix_(co, qo)])
+    return qo, Z
+
+
+def oop_floquet(scene: Scene, state: State, period: float, *, solver: Solver,
+                opts: Options3D = Options3D(), settle_periods: int = 3, n_mult: int = 4,
+                eps: float = 1e-6, tol: float = 1e-3) -> OopFloquet:
+    """Out-of-plane Floquet multipliers of the planar cycle through ``state`` (a state of a
+    converged planar integration of ``scene``) with period ``period`` (s, e.g. from the FFT).
+
+    The embedded state is first integrated in 3D for ``settle_periods`` periods (it stays planar
+    and settles onto the 3D discretization's planar cycle); the monodromy of the out-of-plane
+    block is then applied matrix-free on (positions, velocities) in reduced coordinates (see the
+    module docstring) and its ``n_mult`` largest multipliers found by ARPACK. ``eps`` is the
+    perturbation size relative to L (and L/T for velocities). ``stable`` allows ``tol`` for the
+    discretization error of the multipliers."""
+    N = solver.n_elements
+    L = scene.rod.L
+    kw = dict(n_elements=N, dt=period / max(1, round(period / solver.dt)), rho_inf=solver.rho_inf,
+              newton_tol=solver.newton_tol, max_newton=solver.max_newton,
+              max_halvings=solver.max_halvings, save_dt=period, **opts.kw())
+    st = embed_state(state)
+    if settle_periods > 0:
+        tr = R3.integrate3d(scene, st, t_end=st.t + settle_periods * period, **kw)
+        if not tr.ok:
+            raise RuntimeError(f"3D integration of the planar cycle failed: {tr.message}")
+        st = tr.final
+    base = R3.integrate3d(scene, st, t_end=st.t + period, **kw)
+    if not base.ok:
+        raise RuntimeError(f"3D integration of the planar cycle failed: {base.message}")
+    drift = float(np.abs(base.r[..., 2]).max() / L)
+    slots, Z = _oop_basis(scene, st.u, opts)
+    m = Z.shape[1]
+    vscale = L / period
+    products = 0
+
+    def apply(xv):
+        nonlocal products
+        xv = np.real(np.asarray(xv)).ravel()
+        nrm = np.linalg.norm(xv)
+        if nrm == 0:
+            return np.zeros(2 * m)
+        d = xv / nrm
+        pert = st.copy()
+        pert.u[slots] += eps * L * (Z @ d[:m])
+        pert.v[slots] += eps * vscale * (Z @ d[m:])
+        tr = R3.integrate3d(scene, pert, t_end=st.t + period, **kw)
+        products += 1
+        if not tr.ok:
+            raise RuntimeError(f"3D integration of a perturbed cycle failed: {tr.message}")
+        du = (tr.final.u[slots] - base.final.u[slots]) / (eps * L)
+        dv = (tr.final.v[slots] - base.final.v[slots]) / (eps * vscale)
+        return nrm * np.concatenate([Z.T @ du, Z.T @ dv])
+
+    # the exact symmetry of a round rod whose ends lie on the x axis: rotation of the whole
+    # orbit about that axis (with the uniform material counter-rotation) maps cycles to cycles,
+    # a multiplier 1 that is deflated (the map is taken on the quotient by that direction)
+    w = None
+    if symmetric_about_axis(scene, opts):
+        ex = np.array([1.0, 0.0, 0.0])
+        gq = R3.chord_rotation_mode(st.u, axis=ex)[slots]
+        gv = R3.chord_rotation_mode(st.v, axis=ex)[slots]
+        w = np.concatenate([Z.T @ gq / L, Z.T @ gv / vscale])
+        size = np.linalg.norm(w)
+        w = w / size if size > 1e-9 else None   # the straight rod: rotation about its own axis
+
+    def apply_deflated(xv):
+        x = np.real(np.asarray(xv)).ravel()
+        if w is None:
+            return apply(x)
+        x = x - w * (w @ x)
+        y = apply(x)
+        return y - w * (w @ y)
+
+    op = spla.LinearOperator((2 * m, 2 * m), matvec=apply_deflated, dtype=float)
+    k = min(n_mult, 2 * m - 2)
+    vals = spla.eigs(op, k=k, which="LM", tol=1e-6, maxiter=200, return_eigenvectors=False)
+    vals = vals[np.argsort(-np.abs(vals))]
+    mmax = float(np.abs(vals[0]))
+    return OopFloquet(vals, mmax, bool(mmax < 1.0 - tol), float(period), products, drift)
+
+
+def symmetric_about_axis(scene: Scene, opts: Options3D) -> bool:
+    """True when rotating the whole rod about the x axis (the clamp tangent at end 0 and, for a
+    rod held at both ends, the chord) is an exact symmetry: a round section (I1 = I2) and no
+    hinge (a hinge fixes the plane)."""
+    I1 = scene.rod.I if opts.I1 is None else opts.I1
+    I2 = scene.rod.I if opts.I2 is None else opts.I2
+    hinge = opts.pin == "hinge" and "pinned" in (scene.end0.kind, scene.endL.kind)
+    return math.isclose(I1, I2, rel_tol=1e-12) and not hinge
+
+
+def growth_per_period(multiplier_max: float) -> float:
+    """Growth rate (1/period) of the out-of-plane amplitude: ln |multiplier|."""
+    return math.log(multiplier_max) if multiplier_max > 0 else float("-inf")
