@@ -135,20 +135,24 @@ def oop_onset(scene: Scene, base_u: np.ndarray, *, F_max: float, opts: Options3D
             if prev is None:
                 return OopOnset("unstable-at-zero", float(branch.F[k]), res.omega, F_max, evals)
             Fa, ua, Fb, ub = float(branch.F[prev]), branch.u[prev], float(branch.F[k]), branch.u[k]
-
-            def g(Fx):
-                t = (Fx - Fa) / (Fb - Fa)
-                r = check(Fx, (1 - t) * ua + t * ub)
-                return (r.growth - tol) if r is not None else 1.0
-            Fc = brentq(g, Fa, Fb, xtol=rtol * Fb, rtol=1e-12)
-            t = (Fc - Fa) / (Fb - Fa)
-            rc = check(Fc, (1 - t) * ua + t * ub)
+            Fc = brentq(lambda Fx: _excess(check(Fx, _between(Fx, Fa, ua, Fb, ub)), tol),
+                        Fa, Fb, xtol=rtol * Fb, rtol=1e-12)
+            rc = check(Fc, _between(Fc, Fa, ua, Fb, ub))
             hopf = rc is not None and rc.omega > 1e-6 / scene.rod.time_scale
             return OopOnset("hopf" if hopf else "divergence", Fc,
                             rc.omega if hopf else float("nan"), F_max, evals)
         prev = k
     searched = float(branch.F[last]) if last < len(branch.F) else F_max
     return OopOnset("none", float("nan"), float("nan"), searched, evals)
+
+
+def _between(F, Fa, ua, Fb, ub):
+    t = (F - Fa) / (Fb - Fa)
+    return (1 - t) * ua + t * ub
+
+
+def _excess(res, tol):
+    return (res.growth - tol) if res is not None else 1.0
 
 
 # --------------------------------------------------------------------------------- cycles
