@@ -135,7 +135,7 @@ def oop_onset(scene: Scene, base_u: np.ndarray, *, F_max: float, opts: Options3D
             if prev is None:
                 return OopOnset("unstable-at-zero", float(branch.F[k]), res.omega, F_max, evals)
             Fa, ua, Fb, ub = float(branch.F[prev]), branch.u[prev], float(branch.F[k]), branch.u[k]
-            Fc = brentq(lambda Fx: _excess(check(Fx, _between(Fx, Fa, ua, Fb, ub)), tol),
+            Fc = brentq(lambda Fx, a=(Fa, ua, Fb, ub): _excess(check(Fx, _between(Fx, *a)), tol),
                         Fa, Fb, xtol=rtol * Fb, rtol=1e-12)
             rc = check(Fc, _between(Fc, Fa, ua, Fb, ub))
             hopf = rc is not None and rc.omega > 1e-6 / scene.rod.time_scale
