@@ -112,6 +112,8 @@ class RodModel(_Model):
     Ct: NonNeg = _ROD.Ct
     rho_f: Pos = _ROD.rho_f
     rotary_inertia: StrictBool = _ROD.rotary_inertia
+    I1: Optional[Pos] = _ROD.I1
+    I2: Optional[Pos] = _ROD.I2
 
     def build(self) -> Rod:
         return Rod(**self.model_dump())
@@ -160,6 +162,9 @@ class SolverModel(_Model):
 class PerturbationModel(_Model):
     amplitude: Num = 1e-3
     duration: Pos = 0.5
+    #: 3D model only (the planar model kicks in plane): in-plane (+y), out-of-plane (+z) or
+    #: both ((y + z)/sqrt 2)
+    direction: Literal["in-plane", "out-of-plane", "both"] = "both"
 
     def build(self) -> Perturbation:
         return Perturbation(amplitude=self.amplitude, duration=self.duration)
@@ -172,12 +177,24 @@ class OutputModel(_Model):
     traces: StrictBool = False
 
 
+class EndsModel(_Model):
+    """3D model only: what a pinned end is. ``spherical``: position fixed, moment free about
+    every axis (twist free); ``hinge``: position fixed, rotation only about the axis normal to
+    the plane of the base state."""
+
+    pin: Literal["spherical", "hinge"] = "spherical"
+
+
 class StudyFile(_Model):
     """The whole study file."""
 
     study: str
     description: str = ""
+    #: planar: the planar rod; 3d: the 3D Kirchhoff rod; auto: planar with an out-of-plane
+    #: stability check per point, rerun in 3D where the planar answer is unstable
+    model: Literal["planar", "3d", "auto"] = "planar"
     rod: RodModel = RodModel()
+    ends: EndsModel = EndsModel()
     sweep: SweepModel = SweepModel()
     force: ForceModel = ForceModel()
     solver: SolverModel = SolverModel()
@@ -200,4 +217,5 @@ class StudyFile(_Model):
 SECTION_MODELS = {(): StudyFile, ("rod",): RodModel, ("sweep",): SweepModel,
                   ("force",): ForceModel, ("solver",): SolverModel,
                   ("perturbation",): PerturbationModel, ("output",): OutputModel,
+                  ("ends",): EndsModel,
                   ("sweep", "slack"): SlackRange, ("sweep", "F"): ForceRange}

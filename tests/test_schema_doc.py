@@ -9,7 +9,8 @@ from rodsweep import schema
 
 DOC = Path(__file__).resolve().parents[1] / "configs" / "schema.md"
 SECTIONS = {"rod": schema.RodModel, "force": schema.ForceModel, "solver": schema.SolverModel,
-            "perturbation": schema.PerturbationModel, "output": schema.OutputModel}
+            "perturbation": schema.PerturbationModel, "output": schema.OutputModel,
+            "ends": schema.EndsModel}
 
 
 def _tables() -> dict[str, dict[str, str]]:

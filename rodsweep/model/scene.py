@@ -65,10 +65,17 @@ class Rod:
     Ct: float = 0.01
     rho_f: float = 1000.0   # kg/m^3
     rotary_inertia: bool = True
+    #: 3D model only: second moments about the directors d1 (out of the base state's plane) and
+    #: d2 (in plane), m^4; None means I (a round rod)
+    I1: float | None = None
+    I2: float | None = None
 
     def __post_init__(self):
         for name in ("L", "d", "m", "E", "G", "I", "I3", "rho_f"):
             _positive(name, getattr(self, name))
+        for name in ("I1", "I2"):
+            if getattr(self, name) is not None:
+                _positive(name, getattr(self, name))
         for name in ("Cn", "Ct"):
             value = float(getattr(self, name))
             if not (value >= 0.0 and math.isfinite(value)):
