@@ -467,3 +467,126 @@ def test_chord_rotation_is_recognised_as_neutral():
     assert len(opS.neutral) == 1 and opS.growth_rate() < 0
     _, op2 = M.planar_spectra3d(sc, u, I1=0.7 * ROD.I)
     assert len(op2.neutral) == 0 and np.abs(op2.mu).min() * T > 1e-3
+
+
+# ----------------------------------------------------------------------- invariants
+def _qmul(a, b):
+    return qmul(np.asarray(a, float), np.asarray(b, float))
+
+
+def _axis_quat(ax, ang):
+    return np.concatenate([[math.cos(ang / 2)], math.sin(ang / 2) * np.asarray(ax, float)])
+
+
+def _free_rod_state(N, spin=(0.05, 0.3, 0.2), a=0.3, b=0.2):
+    """A bent, twist-free (parallel-transported frames) free-free rod spinning rigidly with
+    angular velocity ``spin`` about its centroid: tangent angles th = a cos(pi s/L) in the
+    plane, ph = b cos(2 pi s/L) out of it (curvature zero at the free ends)."""
+    L = ROD.L
+    h = L / N
+    s = (np.arange(N) + 0.5) * h
+    th, ph = a * np.cos(np.pi * s / L), b * np.cos(2 * np.pi * s / L)
+    t3 = np.stack([np.cos(th) * np.cos(ph), np.sin(th) * np.cos(ph), np.sin(ph)], -1)
+    q = [_qmul(_axis_quat([0, 0, 1], th[0]), _axis_quat([0, 1, 0], -ph[0]))]
+    for j in range(1, N):
+        ax = np.cross(t3[j - 1], t3[j])
+        q.append(_qmul(_axis_quat(ax / np.linalg.norm(ax), math.atan2(np.linalg.norm(ax),
+                                                                      t3[j - 1] @ t3[j])), q[-1]))
+    q = np.array(q)
+    r = np.concatenate([[np.zeros(3)], np.cumsum(h * M.directors(M.pack3d(
+        np.zeros((N + 1, 3)), q))[2], 0)])
+    om = np.asarray(spin, float)
+    rc = r.mean(0)
+    v = M.pack3d(np.cross(om, r - rc), 0.5 * qmul(np.broadcast_to(np.r_[0.0, om], q.shape), q))
+    return M.pack3d(r, q), v
+
+
+def angular_momentum(u, v, p):
+    """sum m w r x v + sum h R(p) J Omega (spatial), kg m^2/s."""
+    N = M.n_elements_of(u)
+    h = p[K.P_H]
+    w = np.full(N + 1, h)
+    w[[0, N]] = h / 2
+    r, rv = M.positions(u), M.positions(v)
+    q, qd = M.quaternions(u), M.quaternions(v)
+    Om = 2 * qmul(conj(q), qd)[:, 1:]
+    Rm = M.rotation_matrices(q)
+    return (np.sum(p[K.P_M] * w[:, None] * np.cross(r, rv), 0)
+            + np.sum(h * np.einsum("jab,jb->ja", Rm, p[K.P_J:K.P_J + 3] * Om), 0))
+
+
+def _slope(x, y):
+    return np.polyfit(np.log(x), np.log(y), 1)[0]
+
+
+def test_free_rod_conserves_energy_and_angular_momentum_to_second_order():
+    """No loads, rho_inf = 1: energy and angular momentum drift O(dt^2). Measured (N = 12,
+    4 s): energy 3.9e-3, 6.9e-4, 1.7e-4 and angular momentum 5.0e-4, 1.1e-4, 2.8e-5 (relative)
+    at dt = 0.02, 0.01, 0.005 (slopes 2.3, 2.1)."""
+    N = 12
+    sc = paper_scene("cantilever")
+    ff = dict(ends=("free", "free"))
+    p, _ = M.kernel_arrays3d(sc, N, **ff)
+    u, v = _free_rod_state(N)
+    dts, eE, eL = (0.02, 0.01, 0.005), [], []
+    for dt in dts:
+        tr = M.integrate3d(sc, M.rest_state3d(u, v=v), n_elements=N, dt=dt, rho_inf=1.0,
+                           t_end=4.0, save_dt=0.04, newton_tol=1e-11, max_newton=20, **ff)
+        assert tr.ok
+        E = tr.E_B + tr.E_K
+        Lm = np.array([angular_momentum(a, b, p) for a, b in zip(tr.u, tr.v)])
+        eE.append(np.abs(E - E[0]).max() / E[0])
+        eL.append(np.abs(Lm - Lm[0]).max() / np.linalg.norm(Lm[0]))
+    assert eE[-1] < 5e-4 and eL[-1] < 5e-4
+    assert _slope(dts, eE) > 1.7 and _slope(dts, eL) > 1.7
+
+
+@pytest.mark.parametrize("drag", ["stokes", "morrison"])
+def test_power_balance_second_order(drag):
+    """E_B + E_K - E(0) = W_F - D + W_pert under follower force, drag and an out-of-plane kick
+    (I1 != I2, so the motion is not planar): the residual is 4x smaller at dt/2."""
+    N = 16
+    sc = paper_scene("cantilever", F=25 * FS, drag=drag,
+                     perturbation=Perturbation(amplitude=20.0, duration=0.5))
+    kw = dict(I1=0.6 * ROD.I, pert_direction=(0.0, 0.6, 0.8))
+    res = []
+    for dt in (0.02, 0.01):
+        tr = M.integrate3d(sc, M.straight_state3d(sc, N), n_elements=N, dt=dt, t_end=4.0,
+                           save_dt=0.04, newton_tol=1e-11, **kw)
+        assert tr.ok
+        assert np.abs(tr.r[..., 2]).max() > 0.01 * ROD.L
+        res.append(np.abs(tr.energy_residual).max() / np.abs(tr.W_pert).max())
+    assert res[1] < 1e-3
+    assert 3.0 < res[0] / res[1] < 5.5
+
+
+# ----------------------------------------------------------------------- convergence orders
+def _tip(N, dt, t_end=3.0):
+    sc = paper_scene("cantilever", F=25 * FS, drag="morrison",
+                     perturbation=Perturbation(amplitude=20.0, duration=0.5))
+    tr = M.integrate3d(sc, M.straight_state3d(sc, N), n_elements=N, dt=dt, t_end=t_end,
+                       save_dt=t_end, newton_tol=1e-12, I1=0.6 * ROD.I,
+                       pert_direction=(0.0, 0.6, 0.8))
+    assert tr.ok
+    return tr.r[-1, -1]
+
+
+def test_second_order_in_time_on_3d_motion():
+    """Tip position at t = 3 s of an out-of-plane flapping cantilever (N = 12), errors against
+    dt = 0.00125: 2.5e-4, 6.5e-5, 1.6e-5 m at dt = 0.02, 0.01, 0.005, slope 2.01."""
+    N = 12
+    ref = _tip(N, 0.00125)
+    dts = np.array([0.02, 0.01, 0.005])
+    err = [np.linalg.norm(_tip(N, dt) - ref) for dt in dts]
+    assert 1.8 < _slope(dts, err) < 2.3
+
+
+def test_second_order_in_space_on_3d_motion():
+    """Same motion at dt = 0.01, errors against N = 64: 0.102, 0.025, 0.0052 m at N = 8, 16, 32
+    (slope 2.01 over the first two intervals, 2.15 over all three)."""
+    dt = 0.01
+    ref = _tip(64, dt)
+    Ns = np.array([8, 16, 32])
+    err = [np.linalg.norm(_tip(N, dt) - ref) for N in Ns]
+    # the N = 64 reference's own error is 1/4 of the N = 32 one: fit the first two intervals
+    assert 1.8 < _slope(1.0 / Ns[:2], err[:2]) < 2.4
