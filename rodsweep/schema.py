@@ -167,7 +167,8 @@ class PerturbationModel(_Model):
     direction: Literal["in-plane", "out-of-plane", "both"] = "both"
 
     def build(self) -> Perturbation:
-        return Perturbation(amplitude=self.amplitude, duration=self.duration)
+        return Perturbation(amplitude=self.amplitude, duration=self.duration,
+                            direction=self.direction)
 
 
 class OutputModel(_Model):

@@ -28,6 +28,9 @@ from rodsweep.limits import SLACK_MAX
 from rodsweep.names import BC_ALIASES, DIRECTION_ALIASES, DRAG_NAMES
 
 END_KINDS = ("free", "pinned", "clamped")
+PIN_KINDS = ("spherical", "hinge")
+KICK_DIRECTIONS = {"in-plane": (0.0, 1.0, 0.0), "out-of-plane": (0.0, 0.0, 1.0),
+                   "both": (0.0, math.sqrt(0.5), math.sqrt(0.5))}
 DRAG_LAWS = DRAG_NAMES
 DIRECTIONS = ("to0", "toL")
 
@@ -114,16 +117,22 @@ class Rod:
 
 @dataclass(frozen=True)
 class End:
-    """One end of the rod: ``kind`` clamped | pinned | free, its position and (clamped) angle."""
+    """One end of the rod: ``kind`` clamped | pinned | free, its position and (clamped) angle.
+    ``pin`` says what a pinned end is in 3D: "spherical" (moment free about every axis) or
+    "hinge" (rotation only about e_z, the normal of the base state's plane); the planar model
+    has one pin."""
 
     kind: str = "free"
     x: float = 0.0
     y: float = 0.0
     angle: float = 0.0   # rad, tangent angle imposed by a clamp
+    pin: str = "spherical"
 
     def __post_init__(self):
         if self.kind not in END_KINDS:
             raise ValueError(f"end kind must be one of {sorted(END_KINDS)} (got {self.kind!r})")
+        if self.pin not in PIN_KINDS:
+            raise ValueError(f"pin must be one of {PIN_KINDS} (got {self.pin!r})")
 
 
 @dataclass(frozen=True)
@@ -133,15 +142,26 @@ class Perturbation:
     A transverse dead load per length ``amplitude * (EI/L^3) * (s/L) * sin(pi t/duration)``
     along +y, acting for ``0 <= t < duration`` and then removed: a smooth kick with components
     on symmetric and antisymmetric modes alike. ``amplitude = 0`` starts the run unperturbed.
+    ``direction`` (3D model only; the planar model always kicks along +y): "in-plane" (+y),
+    "out-of-plane" (+z) or "both" ((y + z)/sqrt 2).
     """
 
     amplitude: float = 0.0
     duration: float = 0.5   # s
+    direction: str = "both"
 
     def __post_init__(self):
         if not math.isfinite(self.amplitude):
             raise ValueError(f"perturbation amplitude must be finite (got {self.amplitude!r})")
         _positive("perturbation duration", self.duration)
+        if self.direction not in KICK_DIRECTIONS:
+            raise ValueError(f"perturbation direction must be one of {tuple(KICK_DIRECTIONS)} "
+                             f"(got {self.direction!r})")
+
+    @property
+    def vector(self) -> tuple[float, float, float]:
+        """Unit direction of the kick in 3D."""
+        return KICK_DIRECTIONS[self.direction]
 
 
 @dataclass(frozen=True)
@@ -192,11 +212,12 @@ class Scene:
 
 def paper_scene(bc: str, *, slack: float = 0.0, F: float = 0.0, direction: str = "towards-fixed",
                 drag: str = "none", rod: Rod | None = None,
-                perturbation: Perturbation | None = None) -> Scene:
+                perturbation: Perturbation | None = None, pin: str = "spherical") -> Scene:
     """One of the paper's scenes: cantilever, FF or PF (aliases accepted), end 0 clamped at the
     origin, end L at ``(L (1 - slack), 0)``; ``slack`` is ignored for the cantilever.
 
-    ``direction``: towards-fixed (P-to-F) | away-from-fixed (F-to-P).
+    ``direction``: towards-fixed (P-to-F) | away-from-fixed (F-to-P); ``pin``: what the pin of
+    PF is in 3D (spherical | hinge).
     """
     rod = rod or Rod()
     if bc not in BC_ALIASES:
@@ -209,6 +230,6 @@ def paper_scene(bc: str, *, slack: float = 0.0, F: float = 0.0, direction: str =
         slack = 0.0
     elif not (0.0 <= slack <= SLACK_MAX):
         raise ValueError(f"slack must lie in [0, {SLACK_MAX}] (got {slack!r})")
-    return Scene(rod=rod, end0=End(kind0), endL=End(kindL, x=rod.L * (1.0 - slack)), F=float(F),
+    return Scene(rod=rod, end0=End(kind0), endL=End(kindL, x=rod.L * (1.0 - slack), pin=pin), F=float(F),
                  direction=DIRECTION_TO_END[direction], drag=drag,
                  perturbation=perturbation or Perturbation())

@@ -14,9 +14,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from rodsweep.model.kernels import rod2d as K
+from rodsweep.model.rod3d import State3D
 from rodsweep.model.scene import Scene, paper_scene
 from rodsweep.model.solver import Solver
 from rodsweep.model.state import State, internal_forces, kernel_arrays, layout, straight_state
+from rodsweep.solve.model3d import integrate3d
 
 #: kernel status -> the Trajectory's status text
 STATUS_TEXT = {K.OK: "ok", K.NEWTON_FAILED: "newton-failed", K.NOT_FINITE: "not-finite",
@@ -109,7 +111,11 @@ def integrate(scene: Scene, state: State, *, solver: Solver, t_end: float,
     ``final`` state). ``s_points`` are fractions of L of the material points tracked.
     A step failure that survives the sub-step retries ends the run early with the failure's
     status and a message saying what failed: the saved samples up to that time are kept.
+    A 3D state (:class:`rodsweep.model.rod3d.State3D`) is integrated by the 3D model with the
+    same solver (:func:`rodsweep.solve.model3d.integrate3d`; ``s_points`` unused there).
     """
+    if isinstance(state, State3D):
+        return integrate3d(scene, state, solver=solver, t_end=t_end, save_dt=save_dt, init=init)
     if state.n_elements != solver.n_elements:
         raise ValueError(f"state has {state.n_elements} elements, solver.n_elements is "
                          f"{solver.n_elements}")

@@ -26,7 +26,7 @@ About a planar state the reflection z -> -z splits the 3D linearization into the
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.linalg as sla
@@ -34,26 +34,12 @@ import scipy.sparse.linalg as spla
 from scipy.optimize import brentq
 
 from rodsweep.model import rod3d as R3
-from rodsweep.model.scene import Scene
+from rodsweep.model.scene import Perturbation, Scene
 from rodsweep.model.solver import Solver
 from rodsweep.model.state import State
 from rodsweep.solve.branches import static_branch
+from rodsweep.solve.model3d import integrate3d, kw3d, lift, planar_blocks
 from rodsweep.solve.statics import newton_static
-
-
-@dataclass(frozen=True)
-class Options3D:
-    """What the planar scene does not say about a 3D rod: second moments ``I1`` (out-of-plane
-    bending about d1) and ``I2`` (in-plane, about d2 = e_z), m^4, default the rod's I; ``pin``
-    of a pinned end: "spherical" (moment free about every axis) or "hinge" (rotation about e_z
-    only)."""
-
-    I1: float | None = None
-    I2: float | None = None
-    pin: str = "spherical"
-
-    def kw(self) -> dict:
-        return {"I1": self.I1, "I2": self.I2, "pin": self.pin}
 
 
 @dataclass(frozen=True)
@@ -74,20 +60,10 @@ def _rate_tol(scene: Scene) -> float:
     return 1e-7 / scene.rod.time_scale
 
 
-def planar_to_3d(scene: Scene, u2d: np.ndarray, opts: Options3D, F: float | None = None):
-    """The 3D model's planar static state next to the rod2d state ``u2d`` (embedded, then
-    Newton on the 3D residual); ValueError if it does not converge."""
-    N = (u2d.shape[0] - 2) // 5
-    u3, ok, _ = R3.newton_static3d(scene, R3.embed_planar(u2d, N), F=F, **opts.kw())
-    if not ok:
-        raise ValueError("the planar state did not converge on the 3D discretization")
-    return u3
-
-
-def oop_static(scene: Scene, u2d: np.ndarray, opts: Options3D = Options3D()) -> OopStatic:
-    """Out-of-plane stability of the planar static state ``u2d`` of ``scene`` (at scene.F)."""
-    u3 = planar_to_3d(scene, u2d, opts)
-    ip, oop = R3.planar_spectra3d(scene, u3, **opts.kw())
+def oop_static(scene: Scene, u2d: np.ndarray) -> OopStatic:
+    """Out-of-plane stability of the planar (rod2d) static state ``u2d`` of ``scene`` at
+    scene.F, on the 3D discretization."""
+    ip, oop = planar_blocks(scene, lift(scene, u2d))
     mu = oop.mu[0] if oop.mu.size else complex(np.nan, np.nan)
     tol = _rate_tol(scene)
     return OopStatic(float(mu.real), abs(float(mu.imag)), float(ip.mu[0].real),
@@ -107,8 +83,8 @@ class OopOnset:
     evaluations: int
 
 
-def oop_onset(scene: Scene, base_u: np.ndarray, *, F_max: float, opts: Options3D = Options3D(),
-              rtol: float = 1e-5, n_scan: int = 30) -> OopOnset:
+def oop_onset(scene: Scene, base_u: np.ndarray, *, F_max: float, rtol: float = 1e-5,
+              n_scan: int = 30) -> OopOnset:
     """Walk the planar static branch from the F = 0 state ``base_u`` to ``F_max`` (or its first
     fold) and locate the first out-of-plane loss of stability (bracket between branch points,
     then Brent's method on the growth rate to ``rtol``)."""
@@ -123,7 +99,7 @@ def oop_onset(scene: Scene, base_u: np.ndarray, *, F_max: float, opts: Options3D
         if not ok:
             return None
         evals += 1
-        return oop_static(scene.with_(F=F), u, opts)
+        return oop_static(scene.with_(F=F), u)
 
     prev = None
     last = branch.first_segment()
@@ -189,20 +165,21 @@ class OopFloquet:
     planar_drift: float
 
 
-def _oop_basis(scene: Scene, u3: np.ndarray, opts: Options3D) -> tuple[np.ndarray, np.ndarray]:
+def _oop_basis(scene: Scene, u3: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(slots, Z): the out-of-plane position/rotation slots of the kernel vector that move, and an
     orthonormal basis Z of the null space of the linearized out-of-plane constraints there."""
-    Kf = R3.jacobian3d(scene, u3, ck=1.0, **opts.kw())[1].toarray()
-    q, cons, dyn = R3._sets(scene, u3, **opts.kw())
-    even, odd = R3._blocks(scene, u3, **opts.kw())
+    kw = kw3d(scene)
+    Kf = R3.jacobian3d(scene, u3, ck=1.0, **kw)[1].toarray()
+    q, cons, dyn = R3._sets(scene, u3, **kw)
+    even, odd = R3._blocks(scene, u3, **kw)
     qo, co = q[odd[q]], cons[odd[cons]]
     Z = sla.null_space(Kf[np.ix_(co, qo)])
     return qo, Z
 
 
 def oop_floquet(scene: Scene, state: State, period: float, *, solver: Solver,
-                opts: Options3D = Options3D(), settle_periods: int = 3, n_mult: int = 4,
-                eps: float = 1e-6, tol: float = 1e-3) -> OopFloquet:
+                settle_periods: int = 3, n_mult: int = 4, eps: float = 1e-6,
+                tol: float = 1e-3) -> OopFloquet:
     """Out-of-plane Floquet multipliers of the planar cycle through ``state`` (a state of a
     converged planar integration of ``scene``) with period ``period`` (s, e.g. from the FFT).
 
@@ -212,22 +189,22 @@ def oop_floquet(scene: Scene, state: State, period: float, *, solver: Solver,
     module docstring) and its ``n_mult`` largest multipliers found by ARPACK. ``eps`` is the
     perturbation size relative to L (and L/T for velocities). ``stable`` allows ``tol`` for the
     discretization error of the multipliers."""
-    N = solver.n_elements
     L = scene.rod.L
-    kw = dict(n_elements=N, dt=period / max(1, round(period / solver.dt)), rho_inf=solver.rho_inf,
-              newton_tol=solver.newton_tol, max_newton=solver.max_newton,
-              max_halvings=solver.max_halvings, save_dt=period, **opts.kw())
+    # a whole number of steps per period, as close to solver.dt as possible
+    solver = replace(solver, dt=period / max(1, round(period / solver.dt)))
+    scene = scene.with_(perturbation=Perturbation(0.0, scene.perturbation.duration))
     st = embed_state(state)
     if settle_periods > 0:
-        tr = R3.integrate3d(scene, st, t_end=st.t + settle_periods * period, **kw)
+        tr = integrate3d(scene, st, solver=solver, t_end=st.t + settle_periods * period,
+                         save_dt=period)
         if not tr.ok:
             raise RuntimeError(f"3D integration of the planar cycle failed: {tr.message}")
         st = tr.final
-    base = R3.integrate3d(scene, st, t_end=st.t + period, **kw)
+    base = integrate3d(scene, st, solver=solver, t_end=st.t + period, save_dt=period)
     if not base.ok:
         raise RuntimeError(f"3D integration of the planar cycle failed: {base.message}")
     drift = float(np.abs(base.r[..., 2]).max() / L)
-    slots, Z = _oop_basis(scene, st.u, opts)
+    slots, Z = _oop_basis(scene, st.u)
     m = Z.shape[1]
     vscale = L / period
     products = 0
@@ -242,7 +219,7 @@ def oop_floquet(scene: Scene, state: State, period: float, *, solver: Solver,
         pert = st.copy()
         pert.u[slots] += eps * L * (Z @ d[:m])
         pert.v[slots] += eps * vscale * (Z @ d[m:])
-        tr = R3.integrate3d(scene, pert, t_end=st.t + period, **kw)
+        tr = integrate3d(scene, pert, solver=solver, t_end=st.t + period, save_dt=period)
         products += 1
         if not tr.ok:
             raise RuntimeError(f"3D integration of a perturbed cycle failed: {tr.message}")
@@ -254,7 +231,7 @@ def oop_floquet(scene: Scene, state: State, period: float, *, solver: Solver,
     # orbit about that axis (with the uniform material counter-rotation) maps cycles to cycles,
     # a multiplier 1 that is deflated (the map is taken on the quotient by that direction)
     w = None
-    if symmetric_about_axis(scene, opts):
+    if symmetric_about_axis(scene):
         ex = np.array([1.0, 0.0, 0.0])
         gq = R3.chord_rotation_mode(st.u, axis=ex)[slots]
         gv = R3.chord_rotation_mode(st.v, axis=ex)[slots]
@@ -278,13 +255,13 @@ def oop_floquet(scene: Scene, state: State, period: float, *, solver: Solver,
     return OopFloquet(vals, mmax, bool(mmax < 1.0 - tol), float(period), products, drift)
 
 
-def symmetric_about_axis(scene: Scene, opts: Options3D) -> bool:
+def symmetric_about_axis(scene: Scene) -> bool:
     """True when rotating the whole rod about the x axis (the clamp tangent at end 0 and, for a
     rod held at both ends, the chord) is an exact symmetry: a round section (I1 = I2) and no
     hinge (a hinge fixes the plane)."""
-    I1 = scene.rod.I if opts.I1 is None else opts.I1
-    I2 = scene.rod.I if opts.I2 is None else opts.I2
-    hinge = opts.pin == "hinge" and "pinned" in (scene.end0.kind, scene.endL.kind)
+    I1 = scene.rod.I if scene.rod.I1 is None else scene.rod.I1
+    I2 = scene.rod.I if scene.rod.I2 is None else scene.rod.I2
+    hinge = any(e.kind == "pinned" and e.pin == "hinge" for e in (scene.end0, scene.endL))
     return math.isclose(I1, I2, rel_tol=1e-12) and not hinge
 
 

@@ -15,4 +15,4 @@ def scene_for(point: dict, study: StudyFile, **changes) -> Scene:
                        F=float(point.get("F") or 0.0),
                        direction=point.get("direction") or "towards-fixed",
                        drag=point.get("drag") or "none", rod=study.rod.build(),
-                       perturbation=study.perturbation.build())
+                       perturbation=study.perturbation.build(), pin=study.ends.pin)
