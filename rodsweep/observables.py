@@ -526,3 +526,75 @@ def power_law_fit(x, y) -> PowerLaw:
     fit = stats.linregress(np.log(x[ok]), np.log(y[ok]))
     stderr = float(fit.stderr) if n > 2 else math.nan
     return PowerLaw(float(fit.slope), stderr, math.exp(fit.intercept), n, float(fit.rvalue**2))
+
+
+# ------------------------------------------------------------------------------ 3D motion
+MOTIONS = ("static", "planar-flapping", "whirling", "periodic-3d", "quasi-periodic", "chaotic")
+
+
+class Motion(NamedTuple):
+    """Result of :func:`classify_motion`: ``motion`` one of :data:`MOTIONS`; ``freq_hz`` the
+    fundamental (Hz; for whirling the rotation frequency), ``freq2_hz`` a second, independent
+    frequency (quasi-periodic only, else NaN); ``amplitude`` the largest half range of the
+    transverse motion (units of the path); ``planarity`` sqrt(lambda_2 / lambda_1) of the
+    transverse covariance (0: a line, 1: isotropic); ``roundness`` std / mean of the distance
+    from the mean position (0: a circle)."""
+
+    motion: str
+    freq_hz: float
+    freq2_hz: float
+    amplitude: float
+    planarity: float
+    roundness: float
+
+
+def classify_motion(t, path, *, atol: float, planar_tol: float = 0.02,
+                    round_tol: float = 0.05) -> Motion:
+    """What a material point does in 3D over a (steady) window.
+
+    ``t`` (n,) s, uniform; ``path`` (n, 3) positions; the x axis is the rod's axis (the clamp
+    tangent, or the chord), so the transverse motion is (y, z). ``atol``: below this half range
+    the point is ``static``. Rules, in this order:
+
+    * planar-flapping: the transverse motion lies on a line through the mean (planarity <
+      ``planar_tol``), whatever plane that line spans with the x axis;
+    * whirling: a rotating wave, the point circles the axis: the distance from the mean position
+      is nearly constant (roundness < ``round_tol``) and the polar angle winds monotonically;
+      the frequency is the winding rate;
+    * otherwise the two principal transverse components are analysed by :func:`frequency_fft`:
+      both periodic with commensurate frequencies (ratio p/q, q <= 4, within 1 %) is
+      ``periodic-3d`` (e.g. an elliptic or figure-8 path out of plane), two periodic but
+      incommensurate components is ``quasi-periodic``; a component that is not periodic makes
+      it ``chaotic`` (or a motion that has not settled: the caller decides how long to wait).
+    """
+    t = np.asarray(t, float)
+    path = np.asarray(path, float)
+    if path.ndim != 2 or path.shape[1] != 3 or path.shape[0] != t.size:
+        raise ValueError(f"path must be (n, 3) with n = len(t) (got {path.shape})")
+    yz = path[:, 1:] - path[:, 1:].mean(axis=0)
+    lam, vec = np.linalg.eigh(np.cov(yz.T))
+    major, minor = yz @ vec[:, 1], yz @ vec[:, 0]
+    amplitude = 0.5 * float(max(np.ptp(major), np.ptp(minor)))
+    planarity = float(math.sqrt(max(lam[0], 0.0) / lam[1])) if lam[1] > 0 else 0.0
+    rad = np.hypot(yz[:, 0], yz[:, 1])
+    roundness = float(rad.std() / rad.mean()) if rad.mean() > 0 else math.inf
+    nan = math.nan
+    if amplitude <= atol:
+        return Motion("static", nan, nan, amplitude, planarity, roundness)
+    fa = frequency_fft(t, major)
+    if planarity < planar_tol:
+        return Motion("planar-flapping", fa.freq_hz, nan, amplitude, planarity, roundness)
+    ang = np.unwrap(np.arctan2(yz[:, 1], yz[:, 0]))
+    dang = np.diff(ang)
+    if roundness < round_tol and (np.all(dang > 0) or np.all(dang < 0)):
+        f_rot = abs(ang[-1] - ang[0]) / (2 * math.pi * (t[-1] - t[0]))
+        return Motion("whirling", float(f_rot), nan, amplitude, planarity, roundness)
+    fb = frequency_fft(t, minor)
+    if fa.quality != "periodic" or fb.quality != "periodic":
+        return Motion("chaotic", fa.freq_hz, fb.freq_hz, amplitude, planarity, roundness)
+    lo, hi = sorted((fa.freq_hz, fb.freq_hz))
+    ratio = hi / lo
+    commensurate = any(abs(ratio * q - round(ratio * q)) < 0.01 * q for q in range(1, 5))
+    if commensurate:
+        return Motion("periodic-3d", lo, nan, amplitude, planarity, roundness)
+    return Motion("quasi-periodic", fa.freq_hz, fb.freq_hz, amplitude, planarity, roundness)
