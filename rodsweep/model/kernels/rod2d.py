@@ -589,3 +589,329 @@ def run(dyn, model, t0, dt, n_steps, save_every, rec):
             _save(k_save, t, dyn, p, c, rec, e2)
             k_save += 1
     stats[5] = k_save
+
+
+# ==================================================================================================
+# Tangent-linear propagation of the discrete time-T map (periodic orbits: rodsweep.solve.orbits).
+# Appended section (issue #14): new functions only; nothing above calls them or was changed.
+#
+# One step of the map, z_n = (u, v, a, acc)_n -> z_{n+1}, is :func:`step` followed by
+# :func:`project_velocity`. Its derivative (Sanchez, Net, Garcia-Archilla & Simo 2004, J. Comput.
+# Phys. 201:13, time-stepper shooting): with x = u_{n+1} (configuration and multipliers) and
+# Delta = q_{n+1} - q_pred, the converged step satisfies R(x, v_pred + cvv Delta, acc_n + caa
+# Delta) = 0, so
+#     J dx = -(C e_v + M e_acc + dR/d(sF) d(sF)),  J = K + cvv C + caa M (the Newton matrix at the
+#     converged state), e_v = dv_pred - cvv dq_pred - (cvv/dt) Delta ddt,
+#     e_acc = dacc_n - caa dq_pred - (2 caa/dt) Delta ddt, e_a = da_pred - cu dq_pred - (2 cu/dt) Delta ddt,
+# and then dq = dx, dv = e_v + cvv dx, dacc = e_acc + caa dx, da = e_a + cu dx; the projection
+# v <- v - W G^T y, (G W G^T) y = G v, differentiates to
+#     w = dv - W (dG^T y),  (G W G^T) dy = G w + dG v_new,  dv_new = w - W G^T dy.
+# The step's Jacobian is re-assembled and factored at the converged state (the Newton iterations
+# factor it one iterate earlier), so the derivative is exact up to the step's Newton tolerance.
+# ==================================================================================================
+
+
+@njit(cache=True)
+def band_factor(B, piv, n):
+    """Banded LU with partial pivoting in place (the pivoting of :func:`band_solve`), keeping the
+    multipliers in the sub-diagonal slots of ``B`` and the row swaps in ``piv`` (int64, (n,)) so
+    that :func:`band_lu_solve` reuses the factors. Returns OK or SINGULAR."""
+    for k in range(n):
+        rmax = min(k + KL, n - 1)
+        cmax = min(k + KL + KU, n - 1)
+        pk = k
+        amax = abs(B[k, KL])
+        for r in range(k + 1, rmax + 1):
+            a = abs(B[r, k - r + KL])
+            if a > amax:
+                amax = a
+                pk = r
+        if not (amax > 0.0) or not math.isfinite(amax):
+            return SINGULAR
+        piv[k] = pk
+        if pk != k:
+            for col in range(k, cmax + 1):
+                tmp = B[k, col - k + KL]
+                B[k, col - k + KL] = B[pk, col - pk + KL]
+                B[pk, col - pk + KL] = tmp
+        d = B[k, KL]
+        for r in range(k + 1, rmax + 1):
+            lf = B[r, k - r + KL] / d
+            B[r, k - r + KL] = lf
+            if lf != 0.0:
+                for col in range(k + 1, cmax + 1):
+                    B[r, col - r + KL] -= lf * B[k, col - k + KL]
+    return OK
+
+
+@njit(cache=True)
+def band_lu_solve(B, piv, rhs, n):
+    """Solve A x = rhs in place with the factors of :func:`band_factor`."""
+    for k in range(n):
+        pk = piv[k]
+        if pk != k:
+            tmp = rhs[k]
+            rhs[k] = rhs[pk]
+            rhs[pk] = tmp
+        rmax = min(k + KL, n - 1)
+        for r in range(k + 1, rmax + 1):
+            rhs[r] -= B[r, k - r + KL] * rhs[k]
+    for k in range(n - 1, -1, -1):
+        s = rhs[k]
+        cmax = min(k + KL + KU, n - 1)
+        for col in range(k + 1, cmax + 1):
+            s -= B[k, col - k + KL] * rhs[col]
+        rhs[k] = s / B[k, KL]
+
+
+@njit(cache=True)
+def band_matvec(B, x, y, n):
+    """y = A x for an assembled (not factored) band ``B``."""
+    for r in range(n):
+        s = 0.0
+        for col in range(max(0, r - KL), min(n - 1, r + KL + KU) + 1):
+            s += B[r, col - r + KL] * x[col]
+        y[r] = s
+
+
+@njit(cache=True)
+def follower_dR(u, p, c, out):
+    """out = dR/d(sigma F) at fixed state (the residual of :func:`assemble` is affine in it)."""
+    N = c[C_N]
+    h2 = 0.5 * p[P_H]
+    bc0, bcL = c[C_BC0], c[C_BCL]
+    out[:] = 0.0
+    for i in range(N + 1):
+        if (i == 0 and bc0 != BC_FREE) or (i == N and bcL != BC_FREE):
+            continue
+        jlo, jhi, _ = _node_segments(i, N)
+        for j in range(jlo, jhi + 1):
+            th = u[5 * j + 2]
+            out[5 * i] += h2 * math.cos(th)
+            out[5 * i + 1] += h2 * math.sin(th)
+
+
+@njit(cache=True)
+def _proj_weights(j, N, bc0, bcL, m, h):
+    w0 = 0.0 if (j == 0 and bc0 != BC_FREE) else 1.0 / (m * (h if j > 0 else 0.5 * h))
+    w1 = 0.0 if (j == N - 1 and bcL != BC_FREE) else 1.0 / (m * (h if j + 1 < N else 0.5 * h))
+    return w0, w1
+
+
+@njit(cache=True)
+def proj_factor(u, v, p, c, B, piv, y):
+    """Factor G W G^T of :func:`project_velocity` at configuration ``u`` into (B, piv) and solve
+    (G W G^T) y = G v (``v`` with its fixed-end slots already zero). Returns a status."""
+    N = c[C_N]
+    h, m, rhoI = p[P_H], p[P_M], p[P_RHOI]
+    bc0, bcL = c[C_BC0], c[C_BCL]
+    wth = 1.0 / (h * (rhoI if rhoI > 0.0 else m * h * h / 12.0))
+    n = 2 * N
+    B[:n, :] = 0.0
+    for j in range(N):
+        th = u[5 * j + 2]
+        px, py = -math.sin(th), math.cos(th)
+        i0, i1 = 5 * j, 5 * j + 5
+        w0, w1 = _proj_weights(j, N, bc0, bcL, m, h)
+        y[2 * j] = v[i1] - v[i0] - h * v[5 * j + 2] * px
+        y[2 * j + 1] = v[i1 + 1] - v[i0 + 1] - h * v[5 * j + 2] * py
+        r0, r1 = 2 * j, 2 * j + 1
+        _add(B, r0, r0, w0 + w1 + h * h * wth * px * px)
+        _add(B, r0, r1, h * h * wth * px * py)
+        _add(B, r1, r0, h * h * wth * py * px)
+        _add(B, r1, r1, w0 + w1 + h * h * wth * py * py)
+        if j + 1 < N:
+            _add(B, r0, r0 + 2, -w1)
+            _add(B, r1, r1 + 2, -w1)
+            _add(B, r0 + 2, r0, -w1)
+            _add(B, r1 + 2, r1, -w1)
+    st = band_factor(B, piv, n)
+    if st != OK:
+        return st
+    band_lu_solve(B, piv, y, n)
+    return OK
+
+
+class Tape(NamedTuple):
+    """What :func:`orbit_run` keeps of each step s for :func:`orbit_tangent` (n = 5N+2):
+    ``Z`` (ns, 4, n) the state (u, v, a, acc) before the step, ``DQ`` (ns, n) q_{n+1} - q_pred,
+    ``LU``/``PIV`` (ns, n, BW)/(ns, n) the factored Newton matrix at the converged state, ``CB``
+    (ns, n, BW) the damping band dR/dv, ``MB`` (n, BW) the mass band dR/dacc (constant), ``FD``
+    (ns, n) dR/d(sigma F), ``PLU``/``PPIV``/``Y`` (ns, 2N, BW)/(ns, 2N)/(ns, 2N) the factored
+    projection matrix and its multipliers, ``UN``/``VN`` (ns, n) u and v after the step, and
+    ``stats`` (int64, 4) = [status, steps done, Newton iterations, most iterations of a step]."""
+
+    Z: np.ndarray
+    DQ: np.ndarray
+    LU: np.ndarray
+    PIV: np.ndarray
+    CB: np.ndarray
+    MB: np.ndarray
+    FD: np.ndarray
+    PLU: np.ndarray
+    PPIV: np.ndarray
+    Y: np.ndarray
+    UN: np.ndarray
+    VN: np.ndarray
+    stats: np.ndarray
+
+
+@njit(cache=True)
+def orbit_run(dyn, model, dt, n_steps, tape):
+    """``n_steps`` steps of size ``dt`` from t = 0 in place on ``dyn`` (:class:`Dynamic`; work is
+    not accumulated), exactly the map of :func:`run` without sub-step retries (a failed step
+    ends the run with its status in ``tape.stats[0]``), recording the :class:`Tape`."""
+    u, v, a, acc = dyn.u, dyn.v, dyn.a, dyn.acc
+    p, c, ctrl = model.p, model.c, model.ctrl
+    n = u.shape[0]
+    N = c[C_N]
+    rho_inf, tol, max_it = ctrl[0], ctrl[1], int(ctrl[2])
+    am, af, gamma, beta = galpha_coefficients(rho_inf)
+    cvv = gamma / (beta * dt)
+    caa = (1.0 - am) / ((1.0 - af) * beta * dt * dt)
+    R = np.empty(n)
+    B = np.empty((n, BW))
+    qp = np.empty(n)
+    stats = tape.stats
+    stats[:] = 0
+    assemble(u, v, acc, 0.0, p, c, 0.0, 0.0, 1.0, 0, R, tape.MB)
+    t = 0.0
+    for s in range(n_steps):
+        tape.Z[s, 0, :] = u
+        tape.Z[s, 1, :] = v
+        tape.Z[s, 2, :] = a
+        tape.Z[s, 3, :] = acc
+        for k in range(n):
+            if is_q(k):
+                ap = (acc[k] - am * a[k]) / (1.0 - am)
+                qp[k] = u[k] + dt * v[k] + dt * dt * ((0.5 - beta) * a[k] + beta * ap)
+        st, its = step(u, v, a, acc, t, dt, p, c, rho_inf, tol, max_it, R, B)
+        stats[2] += its
+        if its > stats[3]:
+            stats[3] = its
+        if st != OK:
+            stats[0] = st
+            return
+        for k in range(n):
+            tape.DQ[s, k] = u[k] - qp[k] if is_q(k) else 0.0
+        t += dt
+        assemble(u, v, acc, t, p, c, 1.0, cvv, caa, 0, R, tape.LU[s])
+        st = band_factor(tape.LU[s], tape.PIV[s], n)
+        if st != OK:
+            stats[0] = st
+            return
+        assemble(u, v, acc, t, p, c, 0.0, 1.0, 0.0, 0, R, tape.CB[s])
+        follower_dR(u, p, c, tape.FD[s])
+        if c[C_BC0] != BC_FREE:
+            v[0] = 0.0
+            v[1] = 0.0
+        if c[C_BCL] != BC_FREE:
+            v[5 * N] = 0.0
+            v[5 * N + 1] = 0.0
+        st = proj_factor(u, v, p, c, tape.PLU[s], tape.PPIV[s], tape.Y[s])
+        if st == OK:
+            st = project_velocity(u, v, p, c, B, R)
+        if st != OK:
+            stats[0] = st
+            return
+        tape.UN[s, :] = u
+        tape.VN[s, :] = v
+        stats[1] = s + 1
+
+
+@njit(cache=True)
+def orbit_tangent(tape, p, c, rho_inf, dt, n_steps, dz, ddt, dsf):
+    """Propagate k tangent directions through the recorded steps, in place: ``dz`` (k, 4, n)
+    holds (du, dv, da, dacc) (force slots ignored on input, du's force slots hold dn on output),
+    ``ddt`` (k,) a change of the step size and ``dsf`` (k,) of sigma F, per direction. Implements
+    the linearization written at the top of this section. Never raises."""
+    n = dz.shape[2]
+    N = c[C_N]
+    kdir = dz.shape[0]
+    h, m, rhoI = p[P_H], p[P_M], p[P_RHOI]
+    bc0, bcL = c[C_BC0], c[C_BCL]
+    wth = 1.0 / (h * (rhoI if rhoI > 0.0 else m * h * h / 12.0))
+    am, af, gamma, beta = galpha_coefficients(rho_inf)
+    cu = 1.0 / (beta * dt * dt)
+    cvv = gamma / (beta * dt)
+    caa = (1.0 - am) / ((1.0 - af) * beta * dt * dt)
+    ev = np.empty(n)
+    eacc = np.empty(n)
+    ea = np.empty(n)
+    w1v = np.empty(n)
+    w2v = np.empty(n)
+    rhs = np.empty(n)
+    ry = np.empty(2 * N)
+    for s in range(n_steps):
+        Z = tape.Z[s]
+        DQ = tape.DQ[s]
+        for i in range(kdir):
+            du, dv, da, dacc = dz[i, 0], dz[i, 1], dz[i, 2], dz[i, 3]
+            dd = ddt[i]
+            for k in range(n):
+                if is_q(k):
+                    an = Z[2, k]
+                    apn = (Z[3, k] - am * an) / (1.0 - am)
+                    dap = (dacc[k] - am * da[k]) / (1.0 - am)
+                    dqp = du[k] + dt * dv[k] + dt * dt * ((0.5 - beta) * da[k] + beta * dap) \
+                        + dd * (Z[1, k] + 2.0 * dt * ((0.5 - beta) * an + beta * apn))
+                    dvp = dv[k] + dt * ((1.0 - gamma) * da[k] + gamma * dap) \
+                        + dd * ((1.0 - gamma) * an + gamma * apn)
+                    ev[k] = dvp - cvv * dqp - dd * (cvv / dt) * DQ[k]
+                    eacc[k] = dacc[k] - caa * dqp - dd * (2.0 * caa / dt) * DQ[k]
+                    ea[k] = dap - cu * dqp - dd * (2.0 * cu / dt) * DQ[k]
+                else:
+                    ev[k] = 0.0
+                    eacc[k] = 0.0
+                    ea[k] = 0.0
+            band_matvec(tape.CB[s], ev, w1v, n)
+            band_matvec(tape.MB, eacc, w2v, n)
+            for k in range(n):
+                rhs[k] = -(w1v[k] + w2v[k]) - tape.FD[s, k] * dsf[i]
+            band_lu_solve(tape.LU[s], tape.PIV[s], rhs, n)
+            for k in range(n):
+                du[k] = rhs[k]
+                if is_q(k):
+                    dv[k] = ev[k] + cvv * rhs[k]
+                    dacc[k] = eacc[k] + caa * rhs[k]
+                    da[k] = ea[k] + cu * rhs[k]
+                else:
+                    dv[k] = 0.0
+                    dacc[k] = 0.0
+                    da[k] = 0.0
+            # the projection's derivative
+            if bc0 != BC_FREE:
+                dv[0] = 0.0
+                dv[1] = 0.0
+            if bcL != BC_FREE:
+                dv[5 * N] = 0.0
+                dv[5 * N + 1] = 0.0
+            un = tape.UN[s]
+            vn = tape.VN[s]
+            Y = tape.Y[s]
+            for j in range(N):
+                th = un[5 * j + 2]
+                cs, sn = math.cos(th), math.sin(th)
+                dth = rhs[5 * j + 2]
+                dv[5 * j + 2] -= wth * h * (cs * Y[2 * j] + sn * Y[2 * j + 1]) * dth
+            for j in range(N):
+                th = un[5 * j + 2]
+                cs, sn = math.cos(th), math.sin(th)
+                px, py = -sn, cs
+                dth = rhs[5 * j + 2]
+                i0, i1 = 5 * j, 5 * j + 5
+                ry[2 * j] = dv[i1] - dv[i0] - h * dv[5 * j + 2] * px + h * vn[5 * j + 2] * dth * cs
+                ry[2 * j + 1] = dv[i1 + 1] - dv[i0 + 1] - h * dv[5 * j + 2] * py \
+                    + h * vn[5 * j + 2] * dth * sn
+            band_lu_solve(tape.PLU[s], tape.PPIV[s], ry, 2 * N)
+            for j in range(N):
+                th = un[5 * j + 2]
+                px, py = -math.sin(th), math.cos(th)
+                i0, i1 = 5 * j, 5 * j + 5
+                w0, w1 = _proj_weights(j, N, bc0, bcL, m, h)
+                yx, yy = ry[2 * j], ry[2 * j + 1]
+                dv[i0] += w0 * yx
+                dv[i0 + 1] += w0 * yy
+                dv[i1] -= w1 * yx
+                dv[i1 + 1] -= w1 * yy
+                dv[5 * j + 2] += wth * h * (px * yx + py * yy)
