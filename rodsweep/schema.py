@@ -153,6 +153,8 @@ class SolverModel(_Model):
     t_max: Pos = 400.0
     newton_tol: Pos = _SOLVER.newton_tol
     max_newton: Annotated[Int, Field(ge=1)] = _SOLVER.max_newton
+    #: richardson: every measured value also at 2N (and dt / 2), extrapolated (docs/accuracy.md)
+    refine: Literal["none", "richardson"] = "none"
 
     def build(self) -> Solver:
         return Solver(n_elements=self.n_elements, dt=self.dt, rho_inf=self.rho_inf,

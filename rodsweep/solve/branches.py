@@ -2,11 +2,21 @@
 "Numerical solution of bifurcation and nonlinear eigenvalue problems"), which passes turning
 points and locates folds; and the static state at a given F on the branch's first segment.
 Every corrector is Newton on a bordered sparse Jacobian (:func:`rodsweep.model.state.jacobian`).
+
+Points of a sweep over F share their scene's F = 0 base state and its branch in F. Within one
+process, :func:`cached_base_state` and :func:`branch_through` keep them in a small LRU keyed by
+the scene's physics without F and by N (:func:`scene_key`). The cached branch is resumable: it
+is walked in its natural steps (no step shortened to land on a requested F), so the points it
+holds, and the states computed from them, do not depend on which F was asked for first or on
+whether the cache was hit. :func:`static_branch` and :func:`state_at_force` without a branch
+never touch the cache.
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -15,7 +25,10 @@ import scipy.sparse.linalg as spla
 
 from rodsweep.model.scene import Scene
 from rodsweep.model.state import force_derivative, jacobian
-from rodsweep.solve.statics import increment_error, newton_static
+from rodsweep.solve.statics import Equilibrium, base_state, increment_error, newton_static
+
+#: scenes (with their discretization) whose base state and first-segment walk a process keeps
+CACHE_SIZE = 8
 
 
 @dataclass
@@ -55,46 +68,72 @@ def static_branch(scene: Scene, u0: np.ndarray, *, F_max: float, F0: float = 0.0
     F / (EI/L^3). Steps adapt to the Newton iteration count; the branch stops at F_max, when F
     falls back below 0 after a fold, or after ``max_points``.
     """
-    Fs = scene.rod.force_scale
-    n = u0.shape[0]
-    w = _weights(scene, n)
-    wF = 1.0 / Fs
-    ds = ds or 0.5
-    u, ok, _ = newton_static(scene, u0, tol=tol, F=F0)
-    if not ok:
-        return Branch(scene, np.array([F0]), u[None], np.array([1.0]), [], False,
-                      "start point did not converge")
-    Fl, Ul = [F0], [u.copy()]
-    F = F0
-    tau_u, tau_F = np.zeros(n), 1.0 / wF   # initial tangent: increasing F
-    tau_u, tau_F = _tangent(scene, u, F, tau_u, tau_F, w, wF)
-    Tl = [tau_F]
-    folds = []
-    message = ""
-    while len(Fl) < max_points:
+    walk = _Walk.start(scene, u0, F0=F0, ds=ds or 0.5, tol=tol, max_ds=max_ds)
+    while walk.ok and len(walk.Fl) < max_points:
+        if not walk.advance():
+            break
+        if walk.F >= F_max or walk.F < 0 or (stop_at_fold and walk.folds):
+            break
+        walk.adapt()
+        if walk.F + walk.ds * walk.tau_F > F_max and walk.tau_F > 0:
+            walk.ds = max((F_max - walk.F) / walk.tau_F, 1e-6)
+    return walk.branch(scene, F_max)
+
+
+class _Walk:
+    """A continuation in progress: the points so far and what the next step needs (the last
+    point, its unit tangent, the next arclength step). :func:`static_branch` runs one to an end;
+    :func:`branch_through` keeps one per scene and resumes it where it stopped."""
+
+    def __init__(self, scene, u, F, ds, tol, max_ds, ok, message=""):
+        self.scene, self.tol, self.max_ds = scene, tol, max_ds
+        n = u.shape[0]
+        self.w, self.wF = _weights(scene, n), 1.0 / scene.rod.force_scale
+        self.u, self.F, self.ds = u, F, ds
+        self.Fl, self.Ul, self.Tl, self.folds = [F], [u.copy()], [1.0], []
+        self.ok, self.started, self.message, self.its = ok, ok, message, 0
+        self.tau_u, self.tau_F = np.zeros(n), 1.0 / self.wF   # initial tangent: increasing F
+        if ok:
+            self.tau_u, self.tau_F = _tangent(scene, u, F, self.tau_u, self.tau_F, self.w, self.wF)
+            self.Tl[0] = self.tau_F
+
+    @classmethod
+    def start(cls, scene, u0, *, F0, ds, tol, max_ds):
+        u, ok, _ = newton_static(scene, u0, tol=tol, F=F0)
+        return cls(scene, u, F0, ds, tol, max_ds, ok, "" if ok else "start point did not converge")
+
+    def advance(self) -> bool:
+        """One predictor-corrector step (the step halved up to 12 times); appends the new point
+        and records a fold when dF/ds changes sign. False (and ``message``) when it stalls."""
         for _attempt in range(12):
-            up, Fp = u + ds * tau_u, F + ds * tau_F
-            xu, xF, conv, its = _corrector(scene, up, Fp, tau_u, tau_F, w, wF, tol)
+            up, Fp = self.u + self.ds * self.tau_u, self.F + self.ds * self.tau_F
+            xu, xF, conv, its = _corrector(self.scene, up, Fp, self.tau_u, self.tau_F, self.w,
+                                           self.wF, self.tol)
             if conv:
                 break
-            ds *= 0.5
+            self.ds *= 0.5
         else:
-            message = f"continuation stalled near F = {F:.6g} N/m"
-            break
-        new_tu, new_tF = _tangent(scene, xu, xF, tau_u, tau_F, w, wF)
-        if new_tF * tau_F < 0 and len(Fl) >= 2:
-            folds.append(_fold_location(Fl[-2], Fl[-1], xF))
-        u, F, tau_u, tau_F = xu, xF, new_tu, new_tF
-        Fl.append(F)
-        Ul.append(u.copy())
-        Tl.append(tau_F)
-        if F >= F_max or F < 0 or (stop_at_fold and folds):
-            break
-        ds = min(ds * (1.5 if its <= 3 else 1.0 if its <= 6 else 0.5), max_ds)
-        if F + ds * tau_F > F_max and tau_F > 0:
-            ds = max((F_max - F) / tau_F, 1e-6)
-    complete = Fl[-1] >= F_max * (1 - 1e-9)
-    return Branch(scene, np.array(Fl), np.array(Ul), np.array(Tl), folds, complete, message)
+            self.message = f"continuation stalled near F = {self.F:.6g} N/m"
+            self.ok = False
+            return False
+        new_tu, new_tF = _tangent(self.scene, xu, xF, self.tau_u, self.tau_F, self.w, self.wF)
+        if new_tF * self.tau_F < 0 and len(self.Fl) >= 2:
+            self.folds.append(_fold_location(self.Fl[-2], self.Fl[-1], xF))
+        self.u, self.F, self.tau_u, self.tau_F, self.its = xu, xF, new_tu, new_tF, its
+        self.Fl.append(xF)
+        self.Ul.append(xu.copy())
+        self.Tl.append(new_tF)
+        return True
+
+    def adapt(self) -> None:
+        """The next step from the last corrector's iteration count."""
+        self.ds = min(self.ds * (1.5 if self.its <= 3 else 1.0 if self.its <= 6 else 0.5),
+                      self.max_ds)
+
+    def branch(self, scene, F_max) -> Branch:
+        complete = self.started and self.Fl[-1] >= F_max * (1 - 1e-9)
+        return Branch(scene, np.array(self.Fl), np.array(self.Ul), np.array(self.Tl),
+                      list(self.folds), complete, self.message)
 
 
 def _fold_location(F_a, F_b, F_c):
@@ -163,3 +202,70 @@ def state_at_force(scene: Scene, base_u: np.ndarray, F: float, *, branch: Branch
     guess = (1 - t) * branch.u[j - 1] + t * branch.u[j]
     u, ok, _ = newton_static(scene, guess, tol=tol, F=F)
     return u if ok else None
+
+
+# --- per-process cache of what the points of a sweep over F share ------------------------------
+
+_BASE: OrderedDict = OrderedDict()
+_WALKS: OrderedDict = OrderedDict()
+#: hits and misses of both caches since the process started (diagnostics, tests)
+CACHE_STATS = {"base_hits": 0, "base_misses": 0, "branch_hits": 0, "branch_misses": 0}
+
+
+def scene_key(scene: Scene, n_elements: int) -> str:
+    """Hash of everything about ``scene`` but its force F (rod, ends, direction, drag,
+    perturbation), and of the number of segments."""
+    text = repr(scene.with_(F=0.0)) + f"|N={int(n_elements)}"
+    return hashlib.sha1(text.encode()).hexdigest()
+
+
+def _lru(cache: OrderedDict, key, make):
+    if key in cache:
+        cache.move_to_end(key)
+        return cache[key], True
+    value = cache[key] = make()
+    while len(cache) > CACHE_SIZE:
+        cache.popitem(last=False)
+    return value, False
+
+
+def clear_cache() -> None:
+    """Forget every cached base state and branch (and reset :data:`CACHE_STATS`)."""
+    _BASE.clear()
+    _WALKS.clear()
+    CACHE_STATS.update(dict.fromkeys(CACHE_STATS, 0))
+
+
+def cached_base_state(scene: Scene, n_elements: int) -> Equilibrium:
+    """:func:`rodsweep.solve.statics.base_state` of ``scene`` at ``n_elements``, computed once
+    per scene without F (a copy: callers may modify it). Raises what base_state raises (a failed
+    base state is not cached)."""
+    eq, hit = _lru(_BASE, scene_key(scene, n_elements), lambda: base_state(scene, n_elements))
+    CACHE_STATS["base_hits" if hit else "base_misses"] += 1
+    return Equilibrium(scene, eq.u.copy(), eq.iterations, dict(eq.info))
+
+
+def branch_through(scene: Scene, base_u: np.ndarray, F: float, *, max_points: int = 400,
+                  cache: bool = True) -> Branch:
+    """The static branch from ``base_u`` (F = 0) walked until it passes ``F``, folds (the first
+    fold ends it, as ``stop_at_fold``), stalls or holds ``max_points`` points; for
+    :func:`state_at_force`. Walks are cached per scene without F, N and ``base_u``, and resumed
+    where they stopped when a later call asks for a larger F (``cache=False``: a walk of its
+    own, with the same points)."""
+    def start():
+        return _Walk.start(scene.with_(F=0.0), base_u, F0=0.0, ds=0.5, tol=1e-10, max_ds=2.0)
+    if cache:
+        key = scene_key(scene, base_u.shape[0] // 5) + hashlib.sha1(
+            np.ascontiguousarray(base_u, dtype=np.float64).tobytes()).hexdigest()
+        walk, hit = _lru(_WALKS, key, start)
+        CACHE_STATS["branch_hits" if hit else "branch_misses"] += 1
+    else:
+        walk = start()
+    while walk.ok and not walk.folds and walk.F < F and len(walk.Fl) < max_points:
+        if not walk.advance():
+            break
+        if walk.F < 0:     # back below F = 0 after a fold: nothing more to walk
+            walk.ok = False
+            break
+        walk.adapt()
+    return walk.branch(scene, F)

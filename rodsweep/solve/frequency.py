@@ -12,12 +12,17 @@ extended by ``t_end`` at a time up to ``t_max``. The frequency is then measured 
 seconds; the paper used 40 s); the mean zero-crossing period of the same window is reported
 beside it (``period_zc``, a diagnostic of the same signal, not an independent check), and the
 cycle-averaged follower power and drag dissipation are compared over whole cycles.
+
+The base state under F comes from the per-process cache of :mod:`rodsweep.solve.branches`
+(:func:`~rodsweep.solve.branches.branch_through`): the points of a sweep over F share their
+scene's branch, and a point costs about its integration. :func:`refine` measures a frequency at
+N and 2N (and dt / 2 where the time error is not negligible) and extrapolates (docs/accuracy.md).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -25,7 +30,7 @@ from rodsweep import observables as obs
 from rodsweep.model.scene import Scene
 from rodsweep.model.solver import Solver
 from rodsweep.model.state import rest_state
-from rodsweep.solve.branches import state_at_force, static_branch
+from rodsweep.solve.branches import branch_through, cached_base_state, state_at_force
 from rodsweep.solve.integrate import integrate
 
 SIGNAL_S = 0.75
@@ -47,6 +52,8 @@ class FrequencyResult:
     P_drag: float
     trajectory: object
     start: str
+    window_err: float = float("nan")
+    final: object = None            # the last State of the run (continues it, or lifts it to 3D)
 
     @property
     def power_balance(self) -> float:
@@ -63,9 +70,11 @@ def _concat(trs):
 
 
 def measure(scene: Scene, base_u: np.ndarray, *, solver: Solver, t_end: float, t_max: float,
-            save_dt: float, window: float = 40.0, s_points=(0.25, 0.5, 0.75)) -> FrequencyResult:
-    """Integrate to a steady limit cycle and measure it (see the module docstring)."""
-    branch = static_branch(scene, base_u, F_max=scene.F, stop_at_fold=True)
+            save_dt: float, window: float = 40.0, s_points=(0.25, 0.5, 0.75),
+            cache: bool = True) -> FrequencyResult:
+    """Integrate to a steady limit cycle and measure it (see the module docstring). ``cache``:
+    take the static branch from the per-process cache (the result is the same without it)."""
+    branch = branch_through(scene, base_u, scene.F, cache=cache)
     u = state_at_force(scene, base_u, scene.F, branch=branch)
     start = "base-under-F" if u is not None else "base-at-F0"
     st = rest_state(u if u is not None else base_u)
@@ -103,7 +112,93 @@ def measure(scene: Scene, base_u: np.ndarray, *, solver: Solver, t_end: float, t
         P_F = (np.interp(b, t, data["W_F"]) - np.interp(a, t, data["W_F"])) / (b - a)
         P_D = (np.interp(b, t, data["D"]) - np.interp(a, t, data["D"])) / (b - a)
     return FrequencyResult(est, quality, zc.mean_period, t_start,
-                           float(P_F), float(P_D), data, start)
+                           float(P_F), float(P_D), data, start, _window_err(t[sel], y[sel]), st)
+
+
+def _window_err(t, y) -> float:
+    """Half the difference of the frequencies of the two halves of the analysed window, Hz: how
+    well this window pins the frequency of the computed signal (residual transient, estimator
+    bias). It says nothing about the discretization error (see :func:`refine`). NaN when a
+    half is not periodic."""
+    h = len(t) // 2
+    a, b = obs.frequency_fft(t[:h], y[:h]), obs.frequency_fft(t[h:], y[h:])
+    if a.quality == b.quality == "periodic":
+        return 0.5 * abs(a.freq_hz - b.freq_hz)
+    return float("nan")
+
+
+#: observed orders of the frequency error in h = L/N and in dt (docs/accuracy.md: fitted from
+#: N = 25..200 and dt = 0.04..0.0025 of the work-precision grid, and checked by
+#: tests/test_frequency.py::test_frequency_error_is_second_order_in_h)
+ORDER_H = 2.0
+ORDER_DT = 2.0
+#: a-priori relative time error of the flapping frequency, C_DT (omega dt)^2: the largest
+#: coefficient measured on the work-precision grid at dt <= 0.02 (docs/accuracy.md)
+C_DT = 0.2
+#: the dt / 2 run is skipped when the a-priori time error is below this fraction of the
+#: measured spatial error
+TIME_NEGLIGIBLE = 0.1
+
+
+@dataclass
+class Refined:
+    """A frequency at (N, dt) and its Richardson extrapolation (Hz).
+
+    ``base``: the measurement at (N, dt); ``f_2N``, ``f_half_dt``: the frequencies at (2N, dt)
+    and (N, dt / 2) (NaN when that run was skipped or not periodic); ``err_h``, ``err_dt``: the
+    estimated spatial and time errors of ``base``'s frequency (signed: f(N, dt) - f exact);
+    ``extrapolated`` = f(N, dt) - err_h - err_dt; ``error`` = |err_h| + |err_dt|, the estimated
+    discretization error of f(N, dt); ``runs``: which resolutions were run; ``err_dt_prior``: the
+    unsigned a-priori time error used instead of ``err_dt`` when the dt / 2 run was skipped."""
+
+    base: FrequencyResult
+    f_2N: float
+    f_half_dt: float
+    err_h: float
+    err_dt: float
+    runs: str
+    err_dt_prior: float = 0.0
+
+    @property
+    def extrapolated(self) -> float:
+        return self.base.estimate.freq_hz - self.err_h - self.err_dt
+
+    @property
+    def error(self) -> float:
+        return abs(self.err_h) + abs(self.err_dt) + self.err_dt_prior
+
+
+def _freq(res: FrequencyResult) -> float:
+    return res.estimate.freq_hz if res.quality == "periodic" else float("nan")
+
+
+def refine(scene: Scene, *, solver: Solver, t_end: float, t_max: float, save_dt: float,
+           window: float = 40.0, s_points=(0.25, 0.5, 0.75)) -> Refined:
+    """Frequency at (N, dt), (2N, dt) and, where the time error is not negligible, (N, dt / 2),
+    with Richardson extrapolation under the additive model f(h, dt) = f + a h^p + b dt^q
+    (p = :data:`ORDER_H`, q = :data:`ORDER_DT`, both measured). The dt / 2 run is made when the
+    a-priori time error C_DT (omega dt)^2 f exceeds :data:`TIME_NEGLIGIBLE` times the measured
+    spatial error; otherwise that a-priori value (unsigned) enters ``error`` and nothing is
+    extrapolated in time. Base states come from :func:`cached_base_state`."""
+    N = solver.n_elements
+    kw = dict(t_end=t_end, t_max=t_max, save_dt=save_dt, window=window, s_points=s_points)
+
+    def run(sol):
+        return measure(scene, cached_base_state(scene, sol.n_elements).u, solver=sol, **kw)
+
+    base = run(solver)
+    f = _freq(base)
+    nan = float("nan")
+    if not math.isfinite(f):
+        return Refined(base, nan, nan, nan, nan, "N")
+    f_2N = _freq(run(replace(solver, n_elements=2 * N)))
+    err_h = (f - f_2N) * 2**ORDER_H / (2**ORDER_H - 1)
+    dt_prior = C_DT * (2 * math.pi * f * solver.dt) ** 2 * f
+    if math.isfinite(err_h) and dt_prior < TIME_NEGLIGIBLE * abs(err_h):
+        return Refined(base, f_2N, nan, err_h, 0.0, "N,2N", dt_prior)
+    f_half = _freq(run(replace(solver, dt=0.5 * solver.dt)))
+    err_dt = (f - f_half) * 2**ORDER_DT / (2**ORDER_DT - 1)
+    return Refined(base, f_2N, f_half, err_h, err_dt, "N,2N,dt/2")
 
 
 def _steady_start(t, y, window) -> float:
