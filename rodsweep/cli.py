@@ -1,9 +1,12 @@
 """Command line: parse, call one library function, print a one-line summary.
 
-Exit codes: 0 every point done, 3 some points failed, 2 bad input (study file, options, results
-file), 130 interrupted. Progress and per-point messages go to stderr, summaries and exports to
-stdout. One command per registered study (:mod:`rodsweep.studies`), generated from the registry;
-matplotlib is imported only when a figure is drawn.
+Exit codes: 0 every point done (poor-quality points only warn, unless ``--strict``: 4), 3 some
+points failed, 2 bad input (study file, limits, options, results file, missing extra), 1 an
+internal error of the backend, 130 interrupted by SIGINT, 143 by SIGTERM (finished rows kept).
+Every error is one line on stderr, never a traceback. Progress, the plan, per-point messages
+and the table of key results go to stderr; summaries and exports to stdout. One command per
+registered study (:mod:`rodsweep.studies`), generated from the registry; matplotlib is
+imported only when a figure is drawn.
 """
 
 from __future__ import annotations
@@ -11,20 +14,32 @@ from __future__ import annotations
 import csv
 import json
 import math
+import os
 import sys
 from enum import Enum
 from pathlib import Path
 from typing import Annotated, Optional
 
 import typer
+from typer.core import TyperCommand
 
 from rodsweep import __version__, studies, sweep
 from rodsweep.config import ConfigError, load_study
-from rodsweep.store import StoreError, read_table
+from rodsweep.store import StoreError, read_status, read_table, read_units
 from rodsweep.plots import plot_results
 from rodsweep.studies.frequency import power_laws
 
-app = typer.Typer(no_args_is_help=True, add_completion=False,
+
+class _Command(TyperCommand):
+    """Usage line with plain argument names (typer 0.29 writes required ones as ``{name}``)."""
+
+    def collect_usage_pieces(self, ctx):
+        return [p[1:-1] if p.startswith("{") and p.endswith("}") else p
+                for p in super().collect_usage_pieces(ctx)]
+
+
+# rich_markup_mode=None: help texts are plain text, so "[default: ...]" is shown, not eaten
+app = typer.Typer(no_args_is_help=True, rich_markup_mode=None,
                   help="Parameter sweeps of a planar elastic rod driven by follower forces.")
 
 
@@ -40,10 +55,10 @@ class Format(str, Enum):
 
 
 ConfigArg = Annotated[Path, typer.Argument(help="YAML study file (reference: configs/schema.md).",
-                                           show_default=False)]
+                                           show_default=False, metavar="CONFIG")]
 OutOpt = Annotated[Optional[Path], typer.Option(
     "--out", "-o", help="HDF5 results file. [default: output.path, else <config stem>.h5]",
-    show_default=False)]
+    show_default=False, metavar="PATH")]
 JobsOpt = Annotated[int, typer.Option("--jobs", "-j", envvar="RODSWEEP_JOBS",
                                       help="Parallel workers (-1 = all cores).",
                                       rich_help_panel="Parallelism")]
@@ -56,7 +71,18 @@ SchedulerOpt = Annotated[Optional[str], typer.Option(
     rich_help_panel="Parallelism", show_default=False)]
 ResumeOpt = Annotated[bool, typer.Option(
     "--resume", help="Continue OUT: keep the points already done, rerun the others.")]
-QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar, no per-point messages.")]
+QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="No plan, progress, per-point "
+                                        "messages or results table on stderr.")]
+DryRunOpt = Annotated[bool, typer.Option("--dry-run", help="Print the points and the estimated "
+                                         "work, then exit 0 without running anything.")]
+AllowLargeOpt = Annotated[bool, typer.Option(
+    "--allow-large", help="Lift the machine limits (segments, time steps, points, memory; "
+    "rodsweep/limits.py) for a study that means them.")]
+ForceOpt = Annotated[bool, typer.Option(
+    "--force", help="Replace OUT even if it holds another study or configuration, or is not a "
+    "results file.")]
+StrictOpt = Annotated[bool, typer.Option(
+    "--strict", help="Exit 4 when a point finished with poor numerical evidence (quality not ok).")]
 
 
 def _fail(lines: list[str]) -> None:
@@ -77,23 +103,43 @@ def main(version: Annotated[bool, typer.Option("--version", callback=_version, i
     """Parameter sweeps of a planar elastic rod driven by follower forces.
 
     Each study command reads a YAML study file, runs its points in parallel and writes one HDF5
-    results file. Exit codes: 0 all points done, 3 some failed, 2 bad input, 130 interrupted.
+    results file. Exit codes: 0 all points done, 3 some failed, 2 bad input, 4 poor quality
+    with --strict, 130 interrupted (SIGINT), 143 terminated (SIGTERM).
     """
 
 
-def _run(expected: str | None, config: Path, out, jobs, backend, scheduler, resume, quiet):
+def _dry_run(study, jobs: int) -> None:
+    points = study.points()
+    axes = list(study.spec.point_axes)
+    typer.echo("  ".join(["#", *axes]))
+    for i, p in enumerate(points):
+        typer.echo("  ".join([str(i), *("" if p[a] is None else str(p[a]) for a in axes)]))
+    typer.echo(sweep.plan(study, jobs))
+
+
+def _run(expected: str | None, config: Path, out, jobs, backend, scheduler, resume, quiet,
+         dry_run=False, allow_large=False, force=False, strict=False):
     try:
-        study = load_study(config)
+        study = load_study(config, allow_large=allow_large)
     except ConfigError as exc:
         _fail(exc.problems)
     if expected is not None and study.name != expected:
         _fail([f"{config}: study: this is a '{study.name}' study; run it with "
                f"'rodsweep {study.name} {config}' (got 'rodsweep {expected}')"])
     try:
+        workers = sweep.check_options(backend.value, jobs, scheduler)
+        if dry_run:
+            _dry_run(study, workers)
+            raise typer.Exit(0)
         summary = sweep.run_study(study, out=out, jobs=jobs, backend=backend.value,
-                                  scheduler=scheduler, resume=resume, quiet=quiet, argv=sys.argv)
+                                  scheduler=scheduler, resume=resume, quiet=quiet, argv=sys.argv,
+                                  force=force, strict=strict,
+                                  shutdown=not os.environ.get("RODSWEEP_KEEP_WORKERS"))
     except (sweep.SweepError, StoreError) as exc:
         _fail([str(exc)])
+    except Exception as exc:  # noqa: BLE001 - a backend's own failure: one line, exit 1
+        typer.echo(f"rodsweep: the sweep stopped: {type(exc).__name__}: {exc}", err=True)
+        raise typer.Exit(1) from None
     typer.echo(summary.line())
     raise typer.Exit(summary.exit_code)
 
@@ -101,24 +147,54 @@ def _run(expected: str | None, config: Path, out, jobs, backend, scheduler, resu
 def _study_command(name: str):
     def command(config: ConfigArg, out: OutOpt = None, jobs: JobsOpt = 2,
                 backend: BackendOpt = Backend.loky, scheduler: SchedulerOpt = None,
-                resume: ResumeOpt = False, quiet: QuietOpt = False):
-        _run(name, config, out, jobs, backend, scheduler, resume, quiet)
+                resume: ResumeOpt = False, quiet: QuietOpt = False, dry_run: DryRunOpt = False,
+                allow_large: AllowLargeOpt = False, force: ForceOpt = False,
+                strict: StrictOpt = False):
+        _run(name, config, out, jobs, backend, scheduler, resume, quiet, dry_run, allow_large,
+             force, strict)
     command.__name__ = name
     return command
 
 
 for _name in studies.names():
     _spec = studies.get(_name)
-    app.command(name=_name, help=_spec.help or f"Run a '{_name}' study file.",
+    app.command(name=_name, help=_spec.help or f"Run a '{_name}' study file.", cls=_Command,
                 epilog=f"Example: {_spec.example}" if _spec.example else None)(_study_command(_name))
 
 
-@app.command(epilog="Example: rodsweep run my-study.yaml --backend dask --scheduler tcp://head:8786")
+@app.command(cls=_Command,
+             epilog="Example: rodsweep run my-study.yaml --backend dask --scheduler tcp://head:8786")
 def run(config: ConfigArg, out: OutOpt = None, jobs: JobsOpt = 2,
         backend: BackendOpt = Backend.loky, scheduler: SchedulerOpt = None,
-        resume: ResumeOpt = False, quiet: QuietOpt = False):
+        resume: ResumeOpt = False, quiet: QuietOpt = False, dry_run: DryRunOpt = False,
+        allow_large: AllowLargeOpt = False, force: ForceOpt = False, strict: StrictOpt = False):
     """Run whichever study the file names in 'study:'."""
-    _run(None, config, out, jobs, backend, scheduler, resume, quiet)
+    _run(None, config, out, jobs, backend, scheduler, resume, quiet, dry_run, allow_large, force,
+         strict)
+
+
+ResultsArg = Annotated[Path, typer.Argument(help="HDF5 results file.", show_default=False,
+                                            metavar="RESULTS")]
+
+
+@app.command(cls=_Command, epilog="Example: rodsweep status crit.h5")
+def status(results: ResultsArg):
+    """Counts by status (and quality) of a results file, also while its sweep runs."""
+    try:
+        info = read_status(results)
+    except StoreError as exc:
+        _fail([str(exc)])
+    typer.echo(f"{results}: " + (f"being written by a running sweep ({info['writer']})"
+                                  if info["writer"] else "no sweep is writing it"))
+    for name, s in info["studies"].items():
+        counts = ", ".join(f"{n} {k}" for k, n in s["status"].items())
+        typer.echo(f"{name}: {s['n_points']} points: {counts}")
+        if s.get("quality"):
+            typer.echo(f"{name}: quality of the done points: "
+                       + ", ".join(f"{n} {k}" for k, n in s["quality"].items()))
+        finished = s["finished_utc"] or ("running" if info["writer"] else "not finished "
+                                         "(interrupted or killed: --resume continues it)")
+        typer.echo(f"{name}: started {s['started_utc']}, finished {finished}")
 
 
 def _cell(value):
@@ -127,30 +203,39 @@ def _cell(value):
     return value
 
 
-@app.command(epilog="Example: rodsweep export crit.h5 --format csv > crit.csv")
-def export(results: Annotated[Path, typer.Argument(help="HDF5 results file.", show_default=False)],
+@app.command(cls=_Command, epilog="Example: rodsweep export crit.h5 --format csv --units > crit.csv")
+def export(results: ResultsArg,
            format: Annotated[Format, typer.Option("--format", "-f", help="Output format.")] = Format.csv,
            study: Annotated[Optional[str], typer.Option(
-               "--study", help="Study group, when the file holds several.")] = None):
-    """Print the result table to stdout: CSV (header + rows) or JSON (list of row objects)."""
+               "--study", help="Study group, when the file holds several.")] = None,
+           units: Annotated[bool, typer.Option(
+               "--units", help="CSV: a second header row with each column's units; JSON: an "
+               "object {units, rows}.")] = False):
+    """Print the result table to stdout: CSV (header + rows) or JSON (list of row objects).
+    Works while the sweep runs (the rows finished so far)."""
     try:
         table, _ = read_table(results, study)
+        meta = read_units(results, study) if units else {}
     except StoreError as exc:
         _fail([str(exc)])
     names = list(table)
     rows = [[_cell(table[n][i].item() if hasattr(table[n][i], "item") else table[n][i])
              for n in names] for i in range(len(table[names[0]]) if names else 0)]
     if format is Format.json:
-        typer.echo(json.dumps([dict(zip(names, r)) for r in rows], indent=1))
+        records = [dict(zip(names, r)) for r in rows]
+        data = {"units": {n: meta[n][0] for n in names}, "rows": records} if units else records
+        typer.echo(json.dumps(data, indent=1))
         return
     writer = csv.writer(sys.stdout, lineterminator="\n")
     writer.writerow(names)
+    if units:
+        writer.writerow([meta[n][0] for n in names])
     writer.writerows([["nan" if v is None else v for v in r] for r in rows])
 
 
-@app.command(epilog="Example: rodsweep fit freq.h5 --F-min 60")
+@app.command(cls=_Command, epilog="Example: rodsweep fit freq.h5 --F-min 60")
 def fit(results: Annotated[Path, typer.Argument(help="HDF5 results file of a frequency study.",
-                                                show_default=False)],
+                                                show_default=False, metavar="RESULTS")],
         F_min: Annotated[float, typer.Option("--F-min", help="Smallest F fitted, N/m.")] = 0.0,
         F_max: Annotated[float, typer.Option("--F-max", help="Largest F fitted, N/m.")] = math.inf):
     """Fit frequency ~ F^b per end condition, slack and drag over an F range (periodic rows only);
@@ -170,18 +255,18 @@ def fit(results: Annotated[Path, typer.Argument(help="HDF5 results file of a fre
                    f"{r['exponent_stderr']:.4f}   (5/6 = 0.8333, 4/3 = 1.3333)")
 
 
-@app.command(epilog="Example: rodsweep plot crit.h5 -o figures/")
-def plot(results: Annotated[Path, typer.Argument(help="HDF5 results file.", show_default=False)],
+@app.command(cls=_Command, epilog="Example: rodsweep plot crit.h5 -o figures/")
+def plot(results: ResultsArg,
          out: Annotated[Optional[Path], typer.Option(
              "--out", "-o", help="Directory for the PNG files. [default: <results stem>-plots]",
-             show_default=False)] = None):
+             show_default=False, metavar="DIR")] = None):
     """Draw the figures that the file's study groups allow (PNG, headless)."""
     try:
         written = plot_results(results, out or results.with_name(results.stem + "-plots"))
     except StoreError as exc:
         _fail([str(exc)])
     except ImportError as exc:
-        _fail([f"plotting needs matplotlib: pip install 'rodsweep[plot]' ({exc})"])
+        _fail([f"plotting needs matplotlib, which is not installed: pip install matplotlib ({exc})"])
     for path in written:
         typer.echo(str(path))
     if not written:

@@ -5,7 +5,10 @@ maps every validation error back to its place in the file, checks what needs the
 several fields at once, and expands the sweep. The key reference is ``configs/schema.md``.
 
 Every problem is reported as one line ``FILE:LINE:COL: key.path: message (got VALUE)``, collected
-in a :class:`ConfigError`.
+in a :class:`ConfigError`. The YAML reader refuses recursive aliases, alias expansion beyond
+``limits.YAML_NODES_MAX`` nodes ("billion laughs") and nesting deeper than
+``limits.YAML_DEPTH_MAX``; the machine limits of :mod:`rodsweep.limits` (segments, time steps,
+points, memory) are checked before the sweep is expanded, unless ``allow_large``.
 """
 
 from __future__ import annotations
@@ -13,6 +16,7 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -20,7 +24,7 @@ from typing import Any
 import yaml
 from pydantic import BaseModel, ValidationError
 
-from rodsweep import studies
+from rodsweep import limits, studies
 from rodsweep.names import BC_ALIASES, DIRECTION_ALIASES
 from rodsweep.schema import AXIS_DEFAULTS, SECTION_MODELS, TAGS, Range, StudyFile, SweepModel
 
@@ -85,7 +89,8 @@ class Study:
         """The resolved, JSON-able sections passed to every point."""
         m = self.model
         sections = {s: getattr(m, s).model_dump(mode="json") for s in
-                    ("rod", "force", "solver", "perturbation", "output")}
+                    ("rod", "ends", "force", "solver", "perturbation", "output")}
+        sections["model"] = m.model
         sections["output"]["path"] = str(self.output_path())
         return sections
 
@@ -117,6 +122,54 @@ class Study:
         settings = self.settings()
         return [run_id(self.name, p, settings) for p in self.points()]
 
+    def axes_given(self, axis: str) -> list:
+        """Values of a categorical axis as given (defaults filled in), without expansion."""
+        given = getattr(self.model.sweep, axis)
+        given = {**AXIS_DEFAULTS, **dict(self.spec.axis_defaults)}.get(axis) if given is None else given
+        return given if isinstance(given, list) else [given]
+
+    def work(self) -> Work:
+        """The estimated cost of the sweep, from the cost model of :mod:`rodsweep.limits`
+        (seconds per step per segment measured by scripts/bench_core.py)."""
+        m, name = self.model, self.name
+        N, dt, t_end, t_max = m.solver.n_elements, m.solver.dt, m.solver.t_end, m.solver.t_max
+        points = self.points()
+        n = len(points)
+        step_s = limits.STEP_S_PER_SEGMENT * N
+        static_s = limits.STATIC_POINT_S * (N / 50)
+        linear_s = limits.LINEAR_POINT_S * (N / 50) ** limits.LINEAR_EXPONENT
+        state = 5 * N + 2                        # unknowns of the planar rod
+        sample = 8 * (2 * state + 9 * (N + 1))   # bytes per saved sample: u, v and derived arrays
+        per, worst, run_steps, key, cpu, run_bytes, stored = 0.0, 0.0, 0.0, "t_end", None, 0.0, 0.0
+        save = max(m.output.save_dt, dt)
+        if name == "simulate":
+            per = worst = run_steps = math.ceil(t_end / dt)
+            cpu = n * (per * step_s + static_s)
+            run_bytes = (t_end / save + 1) * sample
+            stored = n * (t_end / save + 1) * 8 * (4 * (N + 1) + 3 * len(m.output.points) + 6)
+        elif name == "frequency":
+            per, worst, run_steps, key = t_end / dt, t_max / dt, t_max / dt, "t_max"
+            cpu = n * (per * step_s + static_s)
+            run_bytes = (t_max / save + 1) * sample
+            stored = n * 4000 * 6 * 8 if m.output.traces else 0.0
+        elif name == "critical":
+            f = m.force
+            runs = 2 + math.ceil(math.log2(max(2.0, (f.bracket[1] - f.bracket[0])
+                                               / (f.rtol * f.bracket[1]))))
+            runs += 10 if f.downward else 0
+            n_bis = sum(p.get("method") == "bisection" for p in points)
+            if n_bis:
+                per_bis, worst_bis = runs * 2 * t_end / dt, runs * t_max / dt
+                per, worst, run_steps, key = n_bis * per_bis / n, worst_bis, t_max / dt, "t_max"
+                run_bytes = (t_max / save + 1) * sample
+            cpu = n_bis * (runs * 2 * t_end / dt * step_s + static_s) + (n - n_bis) * linear_s
+        elif name == "basestate":
+            cpu = n * limits.BASESTATE_POINT_S * (N / 200) ** limits.BASESTATE_EXPONENT
+            stored = n * 8 * 8 * (N + 1)
+        return Work(n_points=n, steps_per_point=float(per), steps_worst=float(worst),
+                    steps_per_run=float(run_steps), run_key=key, cpu_s=cpu, run_bytes=float(run_bytes),
+                    stored_bytes=float(stored))
+
     def resolved(self) -> dict:
         """Everything the sweep will use, for provenance."""
         return {"study": self.name, "description": self.model.description, "axes": self.axes(),
@@ -124,10 +177,14 @@ class Study:
 
 
 # --------------------------------------------------------------------------- loading and errors
-def load_study(path: str | Path) -> Study:
-    """Read and validate a study file; raise :class:`ConfigError` listing every problem."""
+def load_study(path: str | Path, *, allow_large: bool = False) -> Study:
+    """Read and validate a study file; raise :class:`ConfigError` listing every problem.
+    ``allow_large`` lifts the machine limits (not the engine limits)."""
     path = Path(path)
     try:
+        if path.is_file() and path.stat().st_size > limits.YAML_BYTES_MAX:
+            raise ConfigError([f"{path}: {path.stat().st_size} bytes; a study file may have at most "
+                               f"{limits.YAML_BYTES_MAX} (rodsweep.limits.YAML_BYTES_MAX)"])
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise ConfigError([f"{path}: no such file"]) from None
@@ -137,19 +194,89 @@ def load_study(path: str | Path) -> Study:
         raise ConfigError([f"{path}: not a UTF-8 text file, expected a YAML study file"]) from None
     except OSError as exc:
         raise ConfigError([f"{path}: cannot read ({exc.strerror})"]) from None
-    return parse_study(text, source=str(path))
+    return parse_study(text, source=str(path), allow_large=allow_large)
 
 
-def parse_study(text: str, source: str = "<string>") -> Study:
-    """Validate study-file text; ``source`` names it in messages and gives the default output."""
+class _Loader(yaml.SafeLoader):
+    """SafeLoader whose composer refuses recursive aliases and deep nesting (both would end in
+    a RecursionError) and counts the nodes an alias expands to."""
+
+    def __init__(self, stream):
+        super().__init__(stream)
+        self._depth, self._open = 0, []
+
+    def compose_node(self, parent, index):
+        event = self.peek_event()
+        if isinstance(event, yaml.AliasEvent):
+            if event.anchor in self._open:
+                raise yaml.composer.ComposerError(
+                    None, None, f"alias *{event.anchor} refers to its own anchor &{event.anchor} "
+                    "(a recursive alias)", event.start_mark)
+            return super().compose_node(parent, index)
+        self._depth += 1
+        if self._depth > limits.YAML_DEPTH_MAX:
+            raise yaml.composer.ComposerError(
+                None, None, f"nested deeper than {limits.YAML_DEPTH_MAX} levels "
+                "(rodsweep.limits.YAML_DEPTH_MAX)", event.start_mark)
+        anchor = getattr(event, "anchor", None)
+        self._open.append(anchor)
+        try:
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+            self._open.pop()
+
+
+def _expanded_size(node, memo: dict) -> int:
+    """Nodes of ``node`` with every alias expanded (memoized: linear in the composed graph)."""
+    key = id(node)
+    if key not in memo:
+        memo[key] = 0   # the loader refused cycles; this guards the recursion anyway
+        if isinstance(node, yaml.MappingNode):
+            memo[key] = 1 + sum(_expanded_size(k, memo) + _expanded_size(v, memo) for k, v in node.value)
+        elif isinstance(node, yaml.SequenceNode):
+            memo[key] = 1 + sum(_expanded_size(v, memo) for v in node.value)
+        else:
+            memo[key] = 1
+    return memo[key]
+
+
+def _compose(text: str, source: str):
+    """The YAML node tree of ``text`` and its Python data; ConfigError with FILE:LINE:COL."""
+    loader = None
     try:
-        root = yaml.compose(text, Loader=yaml.SafeLoader)
+        loader = _Loader(text)
+        root = loader.get_single_node()
+        if root is not None:
+            size = _expanded_size(root, {})
+            if size > limits.YAML_NODES_MAX:
+                raise ConfigError([f"{source}:{root.start_mark.line + 1}:{root.start_mark.column + 1}: "
+                                   f"<top>: aliases expand to {size} nodes; a study file may have at "
+                                   f"most {limits.YAML_NODES_MAX} (rodsweep.limits.YAML_NODES_MAX)"])
+        return root, (None if root is None else loader.construct_document(root))
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         where = f"{source}:{mark.line + 1}:{mark.column + 1}" if mark else source
         raise ConfigError([f"{where}: not valid YAML: {exc.problem or exc}"]) from None
+    except yaml.reader.ReaderError as exc:
+        before = text[:exc.position]
+        line, col = before.count("\n") + 1, len(before) - (before.rfind("\n") + 1) + 1
+        char = "NUL byte" if exc.character in (0, "\0") else f"character {exc.character!r}"
+        raise ConfigError([f"{source}:{line}:{col}: not valid YAML: {char} is not allowed in a "
+                           "YAML file"]) from None
     except yaml.YAMLError as exc:
         raise ConfigError([f"{source}: not valid YAML: {exc}"]) from None
+    except RecursionError:
+        raise ConfigError([f"{source}: not valid YAML: nested too deeply"]) from None
+    finally:
+        if loader is not None:
+            loader.dispose()
+
+
+def parse_study(text: str, source: str = "<string>", *, allow_large: bool = False) -> Study:
+    """Validate study-file text; ``source`` names it in messages and gives the default output.
+    ``allow_large`` lifts the machine limits of :mod:`rodsweep.limits`."""
+    root, data = _compose(text, source)
     if root is None:
         raise ConfigError([f"{source}: file is empty; expected a mapping with at least 'study:'"])
     if not isinstance(root, yaml.MappingNode):
@@ -159,13 +286,14 @@ def parse_study(text: str, source: str = "<string>") -> Study:
     problems = _duplicates(root, (), source)
     if problems:
         raise ConfigError(problems)
-    data = yaml.load(text, Loader=yaml.SafeLoader)
     try:
         model = StudyFile.model_validate(data)
     except ValidationError as exc:
         raise ConfigError([_format(root, source, e) for e in exc.errors()]) from None
     study = Study(model=model, text=text, source=source)
     problems = [_format(root, source, e) for e in _semantic(study)]
+    if not problems:
+        problems = [_format(root, source, e) for e in _machine(study, allow_large)]
     if problems:
         raise ConfigError(problems)
     return study
@@ -191,7 +319,122 @@ def _semantic(study: Study) -> list[dict]:
     if m.solver.t_max < m.solver.t_end:
         errs.append({"loc": ("solver", "t_max"), "type": "value", "input": m.solver.t_max,
                      "msg": f"t_max must be >= solver.t_end ({m.solver.t_end} s)"})
+    if _integrates(study) and m.solver.dt * limits.STEPS_MIN > m.solver.t_end * (1 + 1e-9):
+        errs.append({"loc": ("solver", "dt"), "type": "value", "input": m.solver.dt,
+                     "msg": f"dt must be <= solver.t_end / {limits.STEPS_MIN} = "
+                            f"{m.solver.t_end / limits.STEPS_MIN:g} s: a run needs at least "
+                            f"{limits.STEPS_MIN} time steps (rodsweep.limits.STEPS_MIN)"})
     return errs
+
+
+def _integrates(study: Study) -> bool:
+    """Whether the study's points run time integrations (so dt and t_end matter)."""
+    if study.name in ("simulate", "frequency"):
+        return True
+    if study.name == "critical":
+        return "bisection" in study.axes_given("method")
+    return False
+
+
+def _axis_lengths(study: Study) -> dict[str, int]:
+    """Values per point axis, counted without expanding ranges."""
+    defaults = {**AXIS_DEFAULTS, **dict(study.spec.axis_defaults)}
+    out = {}
+    for axis in study.spec.point_axes:
+        given = getattr(study.model.sweep, axis)
+        given = defaults[axis] if given is None else given
+        out[axis] = given.num if isinstance(given, Range) else len(given) if isinstance(given, list) else 1
+    return out
+
+
+def _machine(study: Study, allow_large: bool) -> list[dict]:
+    """Machine limits (rodsweep.limits), as pydantic-like errors; none with ``allow_large``."""
+    if allow_large:
+        return []
+    hint = "; pass --allow-large to run it anyway"
+    m, errs = study.model, []
+    lengths = _axis_lengths(study)
+    n_points = math.prod(lengths.values())
+    if n_points > limits.POINTS_MAX:
+        axis = max(lengths, key=lengths.get)
+        errs.append({"loc": ("sweep", axis), "type": "limit", "input": lengths[axis],
+                     "msg": f"the sweep has {n_points} points (product of the axes' lengths), more "
+                            f"than the limit of {limits.POINTS_MAX} (rodsweep.limits.POINTS_MAX){hint}"})
+    N = m.solver.n_elements
+    if N > limits.N_MAX:
+        errs.append({"loc": ("solver", "n_elements"), "type": "limit", "input": N,
+                     "msg": f"more segments than the limit of {limits.N_MAX} "
+                            f"(rodsweep.limits.N_MAX; memory and time grow with N){hint}"})
+    if errs:     # the sweep is too big to expand, or N makes every estimate meaningless
+        return errs
+    work = study.work()
+    if work.steps_per_run > limits.STEPS_PER_RUN_MAX:
+        errs.append({"loc": ("solver", "dt"), "type": "limit", "input": m.solver.dt,
+                     "msg": f"one run would take {work.steps_per_run:.3g} time steps "
+                            f"({work.run_key} / dt), more than the limit of "
+                            f"{limits.STEPS_PER_RUN_MAX:.3g} (rodsweep.limits.STEPS_PER_RUN_MAX){hint}"})
+    elif work.steps_total > limits.STEPS_TOTAL_MAX:
+        errs.append({"loc": ("sweep",), "type": "limit", "input": work.n_points,
+                     "msg": f"the sweep would take about {work.steps_total:.3g} time steps, more "
+                            f"than the limit of {limits.STEPS_TOTAL_MAX:.3g} "
+                            f"(rodsweep.limits.STEPS_TOTAL_MAX){hint}"})
+    if work.run_bytes > limits.RUN_MEMORY_MAX:
+        errs.append({"loc": ("output", "save_dt"), "type": "limit", "input": m.output.save_dt,
+                     "msg": f"one run would hold {_gb(work.run_bytes)} of saved samples in memory, "
+                            f"more than the limit of {_gb(limits.RUN_MEMORY_MAX)} "
+                            f"(rodsweep.limits.RUN_MEMORY_MAX); raise save_dt{hint}"})
+    if work.stored_bytes > limits.STORED_BYTES_MAX:
+        errs.append({"loc": ("output", "save_dt"), "type": "limit", "input": m.output.save_dt,
+                     "msg": f"the results file would hold {_gb(work.stored_bytes)} of arrays, more "
+                            f"than the limit of {_gb(limits.STORED_BYTES_MAX)} "
+                            f"(rodsweep.limits.STORED_BYTES_MAX); raise save_dt{hint}"})
+    return errs
+
+
+def _gb(n: float) -> str:
+    return f"{n / 1024**3:.3g} GB"
+
+
+@dataclass(frozen=True)
+class Work:
+    """Estimated cost of a sweep (see :meth:`Study.work`): points after collapse; time steps
+    per point (typical and worst case); CPU seconds (typical; None when the study is not one of
+    the built-ins); bytes one run holds and bytes the file will store."""
+
+    n_points: int
+    steps_per_point: float
+    steps_worst: float
+    steps_per_run: float
+    run_key: str
+    cpu_s: float | None
+    run_bytes: float
+    stored_bytes: float
+
+    @property
+    def steps_total(self) -> float:
+        return self.n_points * self.steps_per_point
+
+    def wall_s(self, workers: int) -> float | None:
+        """Typical wall time on ``workers`` parallel workers (points are whole tasks)."""
+        if self.cpu_s is None:
+            return None
+        start = limits.WORKER_START_S if workers > 1 else 0.0
+        return start + self.cpu_s / max(1, min(workers, self.n_points))
+
+    def line(self, workers: int) -> str:
+        wall = self.wall_s(workers)
+        steps = (f", {self.steps_per_point:.3g} time steps per point (up to {self.steps_worst:.3g})"
+                 if self.steps_worst else "")
+        when = "unknown" if wall is None else f"about {_duration(wall)} on {min(workers, self.n_points)} worker(s)"
+        return f"{self.n_points} point{'s' * (self.n_points != 1)}{steps}; estimate {when}"
+
+
+def _duration(s: float) -> str:
+    if s < 90:
+        return f"{s:.0f} s"
+    if s < 5400:
+        return f"{s / 60:.0f} min"
+    return f"{s / 3600:.1f} h"
 
 
 def _plain(value):

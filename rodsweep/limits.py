@@ -1,7 +1,10 @@
 """What the engine can do: one constant per physical or numerical limit, used both by the
-study-file validator (:mod:`rodsweep.schema`) and by the code that would fail beyond it, so that
-anything the engine cannot do is refused when the study file is read (exit 2), never as a failed
-point. A leaf: imports nothing of rodsweep.
+study-file validator (:mod:`rodsweep.schema`, :mod:`rodsweep.config`) and by the code that would
+fail beyond it, so that anything the engine cannot do is refused when the study file is read
+(exit 2), never as a failed point. A leaf: imports nothing of rodsweep.
+
+Two kinds: *engine limits* (the engine cannot do it; always refused) and *machine limits*
+(the machine probably should not: refused unless the user passes ``--allow-large``).
 """
 
 #: slack 1 - L_ee/L of a pre-stressed rod: the continuation from the Euler mode is tested up to
@@ -9,10 +12,56 @@ point. A leaf: imports nothing of rodsweep.
 SLACK_MAX = 0.6
 #: segments of the discretization
 N_MIN = 2
-#: largest number of segments a study may ask for without --allow-large (memory and time grow
-#: linearly; 2000 is 40x the default and ~0.5 s per simulated second)
-N_MAX = 2000
 #: spectral radius of generalized-alpha
 RHO_INF_MIN, RHO_INF_MAX = 0.0, 1.0
 #: a failed step is retried as up to 2**MAX_HALVINGS_MAX sub-steps
 MAX_HALVINGS_MAX = 10
+#: a run must span at least this many time steps (t_end / dt): with fewer, the perturbation and
+#: the energy balance are not resolved (dt = 1, t_end = 0.5 gave one step and a residual of 1 J)
+STEPS_MIN = 10
+
+# ---------------------------------------------------------------- machine limits (--allow-large)
+#: largest number of segments without --allow-large (memory and time grow linearly; 2000 is 40x
+#: the default and ~0.5 s per simulated second)
+N_MAX = 2000
+#: time steps of one run (t_max / dt; t_end / dt for simulate): 1e7 steps at N = 50 are ~20 min
+STEPS_PER_RUN_MAX = 10_000_000
+#: time steps of the whole sweep (estimated): 1e9 steps at N = 50 are ~28 h on one core
+STEPS_TOTAL_MAX = 1_000_000_000
+#: points of one sweep (the product of the axes' lengths, before collapse)
+POINTS_MAX = 10_000
+#: bytes of the trajectory one run holds in memory (saved samples x state size)
+RUN_MEMORY_MAX = 2 * 1024**3
+#: bytes of per-point arrays (traces, shapes) stored in the results file
+STORED_BYTES_MAX = 4 * 1024**3
+
+# ---------------------------------------------------------------- quality of a finished point
+#: energy residual |E_B + E_K - E(0) - (W_F - D + W_pert)| allowed, relative to the follower
+#: work |W_F|, plus an absolute floor in J (defaults give 1e-4 relative; dt = 1 gave 1.0 J)
+ENERGY_RTOL, ENERGY_ATOL = 1e-2, 1e-9
+#: Newton iterations per step, as a fraction of solver.max_newton, that count as "near the cap"
+NEWTON_NEAR_CAP = 0.75
+
+# ---------------------------------------------------------------- cost model of the estimate
+#: seconds per time step per segment of rod2d.run on one core: 102 us per step at N = 50 and
+#: 186 us at N = 100 (scripts/bench_core.py, docs/perf/bench_core.md: exponent 0.97 in N)
+STEP_S_PER_SEGMENT = 2.0e-6
+#: seconds of one linear-stability point (FF, slack 0.3, Morrison) at N = 50 and the exponent of
+#: its growth with N (measured here: 1.6 s at N = 50, 2.6 s at N = 100; bench_core.md: 0.4-1.0 s)
+LINEAR_POINT_S, LINEAR_EXPONENT = 1.6, 1.0
+#: seconds of one basestate point at N = 200 and the exponent in N (measured: 0.40 s at N = 200,
+#: 0.145 s at N = 100)
+BASESTATE_POINT_S, BASESTATE_EXPONENT = 0.4, 1.5
+#: seconds of the static part of a dynamic point (base state, continuation) at N = 50
+STATIC_POINT_S = 0.2
+#: seconds a parallel worker needs before its first point (imports, loading numba's cache)
+WORKER_START_S = 2.0
+#: first-run numba compilation of the kernels (measured 27-34 s on the 2-core machine)
+COMPILE_S = 30
+
+# ---------------------------------------------------------------- study files (YAML)
+#: nodes of a study file after alias expansion ("billion laughs" guard) and nesting depth
+YAML_NODES_MAX = 20_000
+YAML_DEPTH_MAX = 32
+#: bytes of a study file
+YAML_BYTES_MAX = 1024**2

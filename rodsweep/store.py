@@ -19,18 +19,27 @@ Layout (schema ``rodsweep-results/1``; one study configuration per file)::
                           (``write_trajectory``), with dimension scales ``t`` and ``<name>_dim<k>``
 
 Each finished point is written (arrays, then columns, status last) and flushed, so a file
-survives SIGKILL with every finished row. While a sweep runs, HDF5 file locking keeps other
-processes from opening the file.
+survives SIGKILL with every finished row. Live reading (no SWMR, whose crashed files ordinary
+readers cannot open): the writer opens the file only while it writes a row and closes it after
+(~3 ms), so readers (``read_table``, ``rodsweep status``/``export``, xarray) open it between
+rows under HDF5's shared lock and wait up to ``READ_WAIT_S`` for a row in progress. A sweep
+holds an exclusive ``flock`` on ``<path>.lock`` while it runs (a second sweep on the same file
+is refused with the holder's pid and host); root attribute ``writing_pid`` is set meanwhile.
 """
 
 from __future__ import annotations
 
+import errno
+import fcntl
 import hashlib
 import json
+import math
+import os
 import platform
 import socket
 import subprocess
 import sys
+import time
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -44,6 +53,10 @@ SCHEMA = "rodsweep-results/1"
 STR = h5py.string_dtype()
 FILL = {"f8": np.nan, "i8": -1, "str": ""}
 DTYPE = {"f8": np.float64, "i8": np.int64, "str": STR}
+
+
+#: seconds a reader waits for a writer to release the file (a row write takes milliseconds)
+READ_WAIT_S = 5.0
 
 
 class StoreError(Exception):
@@ -81,30 +94,96 @@ class SweepWriter:
     """Open (create or resume) the table of one study and write rows into it.
 
     ``rows`` holds the initial values of the run_id and axis columns (one dict per point).
-    With ``resume`` and an existing file whose group holds the same run ids in the same order,
-    finished rows are kept; otherwise the file is created afresh.
+    With ``resume`` and an existing file whose group holds the same run ids and columns,
+    finished rows are kept; otherwise the file is created afresh, but an existing file that is
+    not a results file of the same configuration is replaced only with ``force``.
+
+    Live reading: the HDF5 file is open only while a row is written (a few ms); between rows any
+    reader (``read_table``, ``rodsweep status``, xarray) can open it under HDF5's shared lock. A
+    reader that keeps it open makes :meth:`acquire` wait (``on_wait`` is told). For the whole
+    sweep the writer holds an exclusive ``flock`` on ``<path>.lock`` (pid, host, start time
+    inside), so that a second sweep cannot write the same file.
     """
 
     def __init__(self, path: str | Path, *, study: str, columns: tuple[Column, ...], rows: list[dict],
                  config_text: str, config_resolved: dict, resume: bool = False,
-                 argv: list[str] | None = None):
+                 argv: list[str] | None = None, force: bool = False, on_wait=None):
         self.path, self.study = Path(path), study
         self.columns = {c.name: c for c in columns}
+        self.on_wait = on_wait
+        self._f: h5py.File | None = None
         run_ids = [r["run_id"] for r in rows]
-        if resume and self.path.exists():
-            self.f = self._open_existing(run_ids, config_text)
-            self.g = self.f[study]
-            self.g.attrs["n_resumes"] = int(self.g.attrs.get("n_resumes", 0)) + 1
-            self.g.attrs["finished_utc"] = ""
-        else:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            self.f = h5py.File(self.path, "w")
-            self._create(rows, config_text, config_resolved, argv)
-        self.f.flush()
+        _check_target(self.path)
+        self._lock = _WriterLock(self.path)
+        try:
+            if resume and self.path.exists():
+                f = self._open_existing(run_ids)
+                self._f = f
+                g = f[study]
+                g.attrs["n_resumes"] = int(g.attrs.get("n_resumes", 0)) + 1
+                g.attrs["finished_utc"] = ""
+            else:
+                if self.path.exists() and not force:
+                    _refuse_overwrite(self.path, study, run_ids)
+                try:
+                    self.path.parent.mkdir(parents=True, exist_ok=True)
+                except OSError as exc:
+                    raise StoreError(f"{self.path}: cannot create its directory ({_why(exc)})") from None
+                self._f = _open_h5(self.path, "w")
+                self._create(self._f, rows, config_text, config_resolved, argv)
+            self._f.attrs["writing_pid"] = self._lock.pid
+            self.release()
+        except BaseException:
+            self._close_handle()
+            self._lock.release()
+            raise
+
+    @property
+    def g(self) -> h5py.Group:
+        """The study group (the file must be acquired)."""
+        return self.acquire()[self.study]
+
+    # -- the file handle: open only while writing
+    def acquire(self, wait_s: float = 600.0) -> h5py.File:
+        """The open file, opening it if needed; waits while a reader holds it (up to ``wait_s``)."""
+        if self._f is not None and self._f.id.valid:
+            return self._f
+        t0, told = time.monotonic(), -math.inf
+        while True:
+            try:
+                self._f = h5py.File(self.path, "a")
+                return self._f
+            except OSError as exc:
+                if not _is_lock_error(exc):
+                    raise StoreError(f"{self.path}: cannot open for writing ({_why(exc)})") from None
+                waited = time.monotonic() - t0
+                if waited > wait_s:
+                    raise StoreError(f"{self.path}: another program kept the file open for "
+                                     f"{wait_s:.0f} s; the sweep cannot write its rows") from None
+                if self.on_wait is not None and waited - told >= 30:
+                    told = waited
+                    self.on_wait(f"{self.path}: another program holds the file open (HDF5 lock); "
+                                 "the sweep waits to write its next row (close the file, e.g. "
+                                 "ds.close() in xarray)")
+                time.sleep(0.05)
+
+    def release(self) -> None:
+        """Flush and close the file (readers may open it until the next write)."""
+        if self._f is not None and self._f.id.valid:
+            self._f.flush()
+            self._f.close()
+        self._f = None
+
+    def _close_handle(self):
+        try:
+            if self._f is not None and self._f.id.valid:
+                self._f.close()
+        except Exception:  # noqa: BLE001 - closing on an error path; the first error is reported
+            pass
+        self._f = None
 
     # -- creation
-    def _create(self, rows, config_text, config_resolved, argv):
-        f = self.f
+    def _create(self, f, rows, config_text, config_resolved, argv):
         commit, dirty = git_revision()
         f.attrs.update({"schema": SCHEMA, "rodsweep_version": __version__, "git_commit": commit or "",
                         "git_dirty": -1 if dirty is None else int(dirty), "created_utc": utc_now(),
@@ -114,7 +193,7 @@ class SweepWriter:
         prov.create_dataset("config_yaml", data=config_text, dtype=STR)
         prov.create_dataset("config_resolved_json", data=json.dumps(config_resolved), dtype=STR)
         prov.attrs["config_sha256"] = hashlib.sha256(config_text.encode()).hexdigest()
-        g = self.g = f.create_group(self.study)
+        g = f.create_group(self.study)
         n = len(rows)
         g.attrs.update({"study": self.study, "columns": json.dumps(list(self.columns)),
                         "n_points": n, "n_done": 0, "n_failed": 0, "started_utc": utc_now(),
@@ -129,65 +208,213 @@ class SweepWriter:
             ds.attrs["units"], ds.attrs["long_name"] = col.units, col.long_name
             ds.dims[0].attach_scale(run)
         for name in (rows[0] if rows else ()):
-            self.g[name][...] = _column(self.columns[name], [r[name] for r in rows])
-        self.g["status"][...] = np.array(["pending"] * n, dtype=object)
+            g[name][...] = _column(self.columns[name], [r[name] for r in rows])
+        g["status"][...] = np.array(["pending"] * n, dtype=object)
 
-    def _open_existing(self, run_ids, config_text) -> h5py.File:
-        try:
-            f = h5py.File(self.path, "a")
-        except OSError as exc:
-            raise StoreError(f"{self.path}: cannot open for resume ({exc})") from None
+    def _open_existing(self, run_ids) -> h5py.File:
+        f = _open_h5(self.path, "a", what="resume")
         if f.attrs.get("schema") != SCHEMA or self.study not in f:
             f.close()
             raise StoreError(f"{self.path}: not a rodsweep results file of study '{self.study}'")
-        stored = [_text(v) for v in f[self.study]["run_id"][...]]
+        g = f[self.study]
+        stored = [_text(v) for v in g["run_id"][...]]
         if stored != run_ids:
             f.close()
             raise StoreError(f"{self.path}: written by a different study configuration (run ids "
                              "differ); resume with the same study file or choose another -o path")
+        if json.loads(g.attrs["columns"]) != list(self.columns):
+            f.close()
+            raise StoreError(f"{self.path}: written by another rodsweep version (its columns "
+                             "differ); rerun without --resume into another -o path")
         return f
 
     # -- writing
     def statuses(self) -> list[str]:
         return [_text(v) for v in self.g["status"][...]]
 
+    def table(self) -> dict[str, np.ndarray]:
+        """The current table (strings as str)."""
+        return _table_of(self.g)
+
     def write_row(self, idx: int, row: dict, arrays: dict | None = None,
                   units: dict | None = None, flat: bool = False) -> None:
-        """Write the values of one point (unknown keys ignored), status last, then flush.
+        """Write the values of one point (unknown keys ignored), status last, flush and close.
 
         ``arrays`` go to ``arrays/<run_id>/`` or, with ``flat``, directly into the study group
         (one-point simulate); ``units`` maps array name -> units attribute.
         """
+        f = self.acquire()
+        g = f[self.study]
         attrs = {k: {"units": str(u)} for k, u in (units or {}).items()}
         if arrays and flat:
-            write_trajectory(self.f, self.study, arrays, attrs)
+            write_trajectory(f, self.study, arrays, attrs)
         elif arrays:
-            write_arrays(self.g, f"arrays/{_text(self.g['run_id'][idx])}", arrays, attrs)
+            write_arrays(g, f"arrays/{_text(g['run_id'][idx])}", arrays, attrs)
         for name, value in row.items():
             if name in self.columns and name != "status":
-                self.g[name][idx] = _cell(self.columns[name], value)
+                g[name][idx] = _cell(self.columns[name], value)
         if "status" in row:
-            self.g["status"][idx] = row["status"]
-        self._count()
-        self.f.flush()
+            g["status"][idx] = row["status"]
+        self._count(g)
+        self.release()
 
-    def _count(self):
-        status = self.statuses()
-        self.g.attrs["n_done"] = status.count("done")
-        self.g.attrs["n_failed"] = status.count("failed")
+    def _count(self, g):
+        status = [_text(v) for v in g["status"][...]]
+        g.attrs["n_done"] = status.count("done")
+        g.attrs["n_failed"] = status.count("failed")
 
     def set_attrs(self, **attrs) -> None:
         self.g.attrs.update(attrs)
-        self.f.flush()
+        self.release()
 
     def close(self, wall_s: float | None = None) -> None:
-        if not self.f.id.valid:
+        """Final counts and times; releases the file and the writer lock."""
+        if self._lock.released:
             return
-        self._count()
-        self.g.attrs["finished_utc"] = utc_now()
-        if wall_s is not None:
-            self.g.attrs["wall_s"] = float(wall_s)
-        self.f.close()
+        try:
+            f = self.acquire(wait_s=10.0)
+            g = f[self.study]
+            self._count(g)
+            g.attrs["finished_utc"] = utc_now()
+            if wall_s is not None:
+                g.attrs["wall_s"] = float(wall_s)
+            if "writing_pid" in f.attrs:
+                del f.attrs["writing_pid"]
+            self.release()
+        finally:
+            self._close_handle()
+            self._lock.release()
+
+
+class _WriterLock:
+    """Exclusive ``flock`` on ``<results>.lock`` for the lifetime of a sweep (released by the OS
+    if the process dies); the file says who holds it."""
+
+    def __init__(self, path: Path):
+        self.path, self.pid, self.released = lock_path(path), os.getpid(), False
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self.fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as exc:
+            raise StoreError(f"{path}: cannot write here ({_why(exc)})") from None
+        try:
+            fcntl.flock(self.fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = _read_lock(self.path)
+            os.close(self.fd)
+            self.released = True
+            raise StoreError(f"{path}: a running sweep is writing this file ({holder}); wait for "
+                             "it to finish, or choose another -o path") from None
+        except OSError:
+            pass    # a filesystem without flock: HDF5's own lock still refuses a second writer
+        os.ftruncate(self.fd, 0)
+        os.write(self.fd, json.dumps({"pid": self.pid, "host": socket.gethostname(),
+                                      "started_utc": utc_now()}).encode())
+
+    def release(self):
+        if self.released:
+            return
+        self.released = True
+        try:
+            self.path.unlink()
+        except OSError:
+            pass
+        os.close(self.fd)
+
+
+def lock_path(path: str | Path) -> Path:
+    """The writer-lock file of a results file: ``<path>.lock``."""
+    path = Path(path)
+    return path.with_name(path.name + ".lock")
+
+
+def _read_lock(path: Path) -> str:
+    try:
+        info = json.loads(path.read_text() or "{}")
+        return f"pid {info['pid']} on {info['host']}, started {info['started_utc']}"
+    except (OSError, ValueError, KeyError):
+        return "see " + str(path)
+
+
+def writer_running(path: str | Path) -> str | None:
+    """Who is writing ``path`` (a sweep holding its lock), or None."""
+    lp = lock_path(path)
+    try:
+        fd = os.open(lp, os.O_RDONLY)
+    except OSError:
+        return None
+    try:
+        fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        fcntl.flock(fd, fcntl.LOCK_UN)
+        return None
+    except BlockingIOError:
+        return _read_lock(lp)
+    except OSError:
+        return None
+    finally:
+        os.close(fd)
+
+
+def _why(exc: OSError) -> str:
+    if isinstance(exc, PermissionError) or getattr(exc, "errno", None) == errno.EACCES:
+        return "permission denied"
+    text = exc.strerror or str(exc)
+    return text.split("\n")[0][:160]
+
+
+def _is_lock_error(exc: OSError) -> bool:
+    return exc.errno in (errno.EAGAIN, errno.EWOULDBLOCK) or "unable to lock file" in str(exc)
+
+
+def _check_target(path: Path) -> None:
+    """Refuse -o paths that cannot hold a results file, before any work."""
+    if path.is_dir():
+        raise StoreError(f"{path}: is a directory; -o needs a file path, e.g. {path / 'results.h5'}")
+    for parent in path.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise StoreError(f"{path}: {parent} is not a directory")
+            if not os.access(parent, os.W_OK | os.X_OK):
+                raise StoreError(f"{path}: cannot write in {parent} (permission denied)")
+            break
+    if path.exists() and not os.access(path, os.W_OK):
+        raise StoreError(f"{path}: cannot write (permission denied)")
+
+
+def _open_h5(path: Path, mode: str, what: str = "write") -> h5py.File:
+    try:
+        return h5py.File(path, mode)
+    except OSError as exc:
+        if _is_lock_error(exc):
+            raise StoreError(f"{path}: another program has the file open (HDF5 lock); close it "
+                             "or choose another -o path") from None
+        raise StoreError(f"{path}: cannot open for {what} ({_why(exc)})") from None
+
+
+def _refuse_overwrite(path: Path, study: str, run_ids: list[str]) -> None:
+    """StoreError unless ``path`` is a results file of this very configuration."""
+    try:
+        f = h5py.File(path, "r")
+    except OSError as exc:
+        if _is_lock_error(exc):
+            raise StoreError(f"{path}: another program has the file open (HDF5 lock); close it "
+                             "or choose another -o path") from None
+        raise StoreError(f"{path}: exists and is not a rodsweep results file; pass --force to "
+                         "replace it, or choose another -o path") from None
+    with f:
+        if f.attrs.get("schema") != SCHEMA:
+            raise StoreError(f"{path}: exists and is not a rodsweep results file; pass --force "
+                             "to replace it, or choose another -o path")
+        found = [k for k in f if k != "provenance" and "columns" in f[k].attrs]
+        if study not in found:
+            raise StoreError(f"{path}: holds the results of a '{', '.join(found) or '?'}' study; "
+                             "pass --force to replace it, or choose another -o path")
+        stored = [_text(v) for v in f[study]["run_id"][...]]
+        if stored != run_ids:
+            raise StoreError(f"{path}: holds the results of another '{study}' configuration "
+                             f"({len(stored)} points, created {f.attrs.get('created_utc', '?')}); "
+                             "pass --force to replace it, --resume only continues the same "
+                             "configuration, or choose another -o path")
 
 
 def _text(value) -> str:
@@ -280,15 +507,46 @@ def read_table(path: str | Path, study: str | None = None) -> tuple[dict[str, np
     """
     with _open_read(path) as f:
         g = f[_pick(f, path, study)]
-        names = json.loads(g.attrs["columns"])
-        table = {}
-        for name in names:
-            ds = g[name]
-            values = ds[...]
-            table[name] = (np.array([_text(v) for v in values], dtype=object)
-                           if h5py.check_string_dtype(ds.dtype) else values)
         attrs = {k: (v.item() if isinstance(v, np.generic) else v) for k, v in g.attrs.items()}
-        return table, attrs
+        return _table_of(g), attrs
+
+
+def _table_of(g: h5py.Group) -> dict[str, np.ndarray]:
+    table = {}
+    for name in json.loads(g.attrs["columns"]):
+        ds = g[name]
+        values = ds[...]
+        table[name] = (np.array([_text(v) for v in values], dtype=object)
+                       if h5py.check_string_dtype(ds.dtype) else values)
+    return table
+
+
+def read_units(path: str | Path, study: str | None = None) -> dict[str, tuple[str, str]]:
+    """Column name -> (units, long_name) of a study table."""
+    with _open_read(path) as f:
+        g = f[_pick(f, path, study)]
+        return {n: (_text(g[n].attrs.get("units", "")), _text(g[n].attrs.get("long_name", "")))
+                for n in json.loads(g.attrs["columns"])}
+
+
+def read_status(path: str | Path) -> dict:
+    """State of a results file, also while a sweep writes it: per study the counts by status
+    (and by ``quality`` where the table has one), points, start and finish times, and who is
+    writing it (``writer``: "pid N on HOST, started T" or None)."""
+    out = {"path": str(path), "writer": writer_running(path), "studies": {}}
+    with _open_read(path) as f:
+        for name in [k for k in f if k != "provenance" and "columns" in f[k].attrs]:
+            g = f[name]
+            status = [_text(v) for v in g["status"][...]]
+            info = {"n_points": int(g.attrs["n_points"]), "status": {s: status.count(s) for s in
+                                                                     dict.fromkeys(status)},
+                    "started_utc": _text(g.attrs.get("started_utc", "")),
+                    "finished_utc": _text(g.attrs.get("finished_utc", ""))}
+            if "quality" in g:
+                q = [_text(v) for v, s in zip(g["quality"][...], status) if s == "done"]
+                info["quality"] = {k: q.count(k) for k in dict.fromkeys(q)}
+            out["studies"][name] = info
+    return out
 
 
 def read_arrays(path: str | Path, study: str, run_id: str | None = None) -> dict[str, np.ndarray]:
@@ -333,10 +591,24 @@ def _open_read(path) -> h5py.File:
     path = Path(path)
     if not path.exists():
         raise StoreError(f"{path}: no such file")
-    try:
-        f = h5py.File(path, "r")
-    except OSError as exc:
-        raise StoreError(f"{path}: not a readable HDF5 file ({exc})") from None
+    if path.is_dir():
+        raise StoreError(f"{path}: is a directory, expected an HDF5 results file")
+    t0 = time.monotonic()
+    while True:
+        try:
+            f = h5py.File(path, "r")
+            break
+        except OSError as exc:
+            if not _is_lock_error(exc):
+                raise StoreError(f"{path}: not a readable HDF5 file ({_why(exc)})") from None
+            if time.monotonic() - t0 > READ_WAIT_S:
+                holder = writer_running(path)
+                who = (f"a running sweep ({holder}) is writing a row and did not release it" if holder
+                       else "another program has it open for writing")
+                raise StoreError(f"{path}: locked: {who} within {READ_WAIT_S:g} s (HDF5 file "
+                                 "lock); try again, or run 'rodsweep status' for the sweep's "
+                                 "progress") from None
+            time.sleep(0.05)
     if f.attrs.get("schema") != SCHEMA:
         f.close()
         raise StoreError(f"{path}: not a rodsweep results file (schema {SCHEMA} expected)")

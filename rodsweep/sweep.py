@@ -1,48 +1,74 @@
-"""Fan-out of a study's points with joblib; every point becomes a row and a status.
+"""Fan-out of a study's points with joblib; every point becomes a row, a status and a quality.
 
 One joblib task per point (``batch_size=1``), results streamed back as they finish
 (``return_as="generator_unordered"``) and written by the parent alone (:mod:`rodsweep.store`).
 The study's ``warm_up`` runs in the parent first (and on every Dask worker), so the numba cache
 is filled before the workers start. A point that raises becomes ``status="failed"`` with the
-message ``"Type: text"``; Ctrl-C marks the points not yet finished ``interrupted`` and keeps
-everything written. Results do not depend on ``jobs`` or the backend: each point is computed from
-its own parameters only.
+message ``"Type: text"``. Results do not depend on ``jobs`` or the backend: each point is
+computed from its own parameters only.
+
+Honest outcomes: a finished point also gets a ``quality`` ("ok", or what is wrong with its
+numerical evidence), returned by the study or derived from its columns (:func:`quality_of`);
+the summary counts them.
+
+Signals: SIGINT and SIGTERM stop the sweep alike. Rows already written stay as they are; the
+others are marked ``interrupted``; exit 130 (SIGINT) or 143 (SIGTERM). A row's write runs with
+both signals deferred, so a signal can never leave a finished row half written or mislabelled;
+the interruption marks only rows the file still holds as ``pending``.
 
 Backends: ``loky`` (local processes, ``jobs`` of them; -1 = all cores), ``sequential``
 (in-process, for debugging), ``dask`` (with ``scheduler`` an existing cluster's address, else a
-``LocalCluster(n_workers=jobs, threads_per_worker=1)`` started for the sweep).
+``LocalCluster(n_workers=jobs, threads_per_worker=1)`` started for the sweep; needs the extra
+``rodsweep[dask]``).
 """
 
 from __future__ import annotations
 
+import importlib.util
+import math
 import os
+import signal
+import threading
 import time
-from contextlib import contextmanager
-from dataclasses import dataclass
+import warnings
+from contextlib import ExitStack, contextmanager
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import rodsweep
 from joblib import Parallel, delayed, parallel_config
+from joblib.externals.loky import get_reusable_executor
 from rich.console import Console
 from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn,
                            TimeRemainingColumn)
+from rich.table import Table
 from rich.text import Text
 
-from rodsweep import studies
+from rodsweep import limits, studies
 from rodsweep.config import Study
 from rodsweep.schema import StudyFile
-from rodsweep.store import SweepWriter
+from rodsweep.store import StoreError, SweepWriter
 
 BACKENDS = ("loky", "dask", "sequential")
+#: the quality column the sweep adds to studies that declare none
+QUALITY_COLUMN = studies.Column("quality", "str", "", "ok, or why the numerical evidence is poor")
+#: quality values that count as "ok" (the frequency study's own column says "periodic")
+OK_QUALITIES = ("ok", "periodic")
+#: the result columns shown in the end-of-sweep table, per study
+KEY_COLUMNS = {"critical": ("F_cr", "onset"), "frequency": ("frequency_hz", "amplitude"),
+               "basestate": ("E_B", "P_norm", "stability"), "simulate": ("steps", "energy_residual")}
+TABLE_ROWS = 40
 
 
 class SweepError(Exception):
-    """Unusable sweep options (backend, jobs, scheduler)."""
+    """Unusable sweep options (backend, jobs, scheduler) or an unusable backend."""
 
 
 @dataclass(frozen=True)
 class Summary:
-    """Outcome of :func:`run_study`; ``exit_code`` 0 all done, 3 some failed, 130 interrupted."""
+    """Outcome of :func:`run_study`. ``exit_code``: 0 all done and ok (or poor quality without
+    ``strict``), 3 some failed, 4 (``strict`` only) some poor, 130 SIGINT, 143 SIGTERM."""
 
     path: Path
     study: str
@@ -52,20 +78,112 @@ class Summary:
     n_skipped: int
     n_interrupted: int
     wall_s: float
+    qualities: dict = field(default_factory=dict)
+    signal: int | None = None
+    strict: bool = False
+
+    @property
+    def n_poor(self) -> int:
+        return sum(n for q, n in self.qualities.items() if q not in OK_QUALITIES)
 
     @property
     def exit_code(self) -> int:
-        if self.n_interrupted:
-            return 130
-        return 3 if self.n_failed else 0
+        if self.n_interrupted or self.signal is not None:
+            return 143 if self.signal == signal.SIGTERM else 130
+        if self.n_failed:
+            return 3
+        return 4 if self.strict and self.n_poor else 0
+
+    def quality_text(self) -> str:
+        ok = sum(n for q, n in self.qualities.items() if q in OK_QUALITIES)
+        parts = [f"{ok} ok"] + [f"{n} {q}" for q, n in sorted(self.qualities.items(),
+                                                              key=lambda kv: -kv[1])
+                                if q not in OK_QUALITIES]
+        return ", ".join(parts)
 
     def line(self) -> str:
         extra = f", {self.n_skipped} already done" if self.n_skipped else ""
         extra += f", {self.n_interrupted} interrupted" if self.n_interrupted else ""
+        quality = f"; done points: {self.quality_text()}" if self.n_done else ""
         return (f"{self.path}: {self.study}: {self.n_done}/{self.n_points} done, "
-                f"{self.n_failed} failed{extra} ({self.wall_s:.1f} s)")
+                f"{self.n_failed} failed{extra}{quality} ({self.wall_s:.1f} s)")
 
 
+# --------------------------------------------------------------------------- quality
+def quality_of(name: str, row: dict, model: StudyFile) -> str:
+    """"ok" or a short label of what is wrong with a done point's numerical evidence.
+
+    A ``quality`` the study returned wins. Else, from the columns present: critical
+    ``onset == "undecided"``; simulate energy residual beyond ``limits.ENERGY_RTOL`` of the
+    follower work, retried steps, or Newton iterations per step near ``solver.max_newton``.
+    """
+    q = row.get("quality")
+    if isinstance(q, str) and q:
+        return q
+    if name == "critical" and row.get("onset") == "undecided":
+        return "undecided"
+    if name == "simulate" and "energy_residual" in row:
+        res, work = abs(row.get("energy_residual") or 0.0), abs(row.get("W_F_end") or 0.0)
+        if not math.isfinite(res) or res > limits.ENERGY_RTOL * work + limits.ENERGY_ATOL:
+            return "energy-residual"
+        if (row.get("retried_steps") or 0) > 0:
+            return "retried-steps"
+        steps = row.get("steps") or 0
+        if steps and row.get("newton_iterations", 0) / steps >= limits.NEWTON_NEAR_CAP * model.solver.max_newton:
+            return "newton-near-cap"
+    return "ok"
+
+
+# --------------------------------------------------------------------------- signals
+class _Signals:
+    """SIGINT and SIGTERM raise KeyboardInterrupt once (the first one; later ones are noted and
+    ignored while the sweep cleans up), except inside :meth:`deferred`, where the signal waits
+    for the block's end. Installed only in the main thread."""
+
+    def __init__(self):
+        self.received: int | None = None
+        self.stopping = False
+        self._depth, self._pending, self._old = 0, False, {}
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self._old[sig] = signal.signal(sig, self._handler)
+        return self
+
+    def __exit__(self, *exc):
+        for sig, handler in self._old.items():
+            signal.signal(sig, handler)
+        return False
+
+    def _handler(self, signum, frame):
+        if self.received is not None or self.stopping:
+            self.received = self.received or signum
+            return
+        self.received = signum
+        if self._depth:
+            self._pending = True
+            return
+        raise KeyboardInterrupt
+
+    def stop_raising(self):
+        """From now on every signal is only noted (the sweep is cleaning up)."""
+        self.stopping = True
+
+    @contextmanager
+    def deferred(self):
+        self._depth += 1
+        try:
+            yield
+        finally:
+            self._depth -= 1
+            if not self._depth and self._pending:
+                self._pending = False
+                if not self.stopping:
+                    raise KeyboardInterrupt
+
+
+# --------------------------------------------------------------------------- workers and backends
 def _run_one(idx: int, run_point: str, point: dict, model: StudyFile):
     """Worker side: run one point; never raises an Exception. Returns (idx, row, arrays)."""
     t0 = time.perf_counter()
@@ -93,6 +211,26 @@ def n_workers(jobs: int) -> int:
     return jobs
 
 
+def check_options(backend: str, jobs: int, scheduler: str | None) -> int:
+    """Validate the sweep options before any work; returns the number of workers."""
+    if backend not in BACKENDS:
+        raise SweepError(f"--backend must be one of {', '.join(BACKENDS)} (got {backend!r})")
+    if scheduler and backend != "dask":
+        raise SweepError("--scheduler needs --backend dask")
+    if backend == "dask" and importlib.util.find_spec("distributed") is None:
+        raise SweepError("--backend dask needs dask.distributed, which is not installed: "
+                         "pip install 'rodsweep[dask]'")
+    return n_workers(jobs)
+
+
+def connect_timeout() -> float:
+    """Seconds to wait for a Dask scheduler (env RODSWEEP_CONNECT_TIMEOUT, default 10)."""
+    try:
+        return float(os.environ.get("RODSWEEP_CONNECT_TIMEOUT", "10"))
+    except ValueError:
+        return 10.0
+
+
 @contextmanager
 def _backend(backend: str, jobs: int, scheduler: str | None, warm_up):
     if backend == "sequential":
@@ -103,88 +241,296 @@ def _backend(backend: str, jobs: int, scheduler: str | None, warm_up):
             yield
     else:
         from dask.distributed import Client, LocalCluster  # noqa: PLC0415 - optional dependency
-        cluster = None if scheduler else LocalCluster(n_workers=jobs, threads_per_worker=1)
-        client = Client(scheduler or cluster)
+        cluster = client = None
         try:
+            if scheduler:
+                try:
+                    client = Client(scheduler, timeout=connect_timeout())
+                except (OSError, TimeoutError) as exc:
+                    raise SweepError(f"--scheduler {scheduler}: cannot connect within "
+                                     f"{connect_timeout():g} s ({type(exc).__name__}: "
+                                     f"{str(exc).splitlines()[0][:120] if str(exc) else 'timed out'})") from None
+            else:
+                cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, dashboard_address=None)
+                client = Client(cluster)
             client.run(warm_up)  # fill each worker's numba cache before the first task
             with parallel_config(backend="dask", n_jobs=-1):
                 yield
         finally:
-            client.close()
+            if client is not None:
+                client.close()
             if cluster is not None:
                 cluster.close()
+
+
+def shutdown_workers() -> None:
+    """Stop the reusable loky pool now (not at interpreter exit, where a signal would end in
+    "Exception ignored" messages)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        get_reusable_executor().shutdown(wait=True, kill_workers=True)
+
+
+def kernels_cold() -> bool:
+    """Whether numba's cache holds no compiled rod kernel yet (the first run compiles)."""
+    src = Path(rodsweep.__file__).resolve().parent / "model" / "kernels" / "rod2d.py"
+    dirs = [src.parent / "__pycache__"]
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        dirs.insert(0, Path(os.environ["NUMBA_CACHE_DIR"]) / src.parent.relative_to(src.anchor))
+    dirs.append(Path.home() / ".cache" / "numba" / src.parent.relative_to(src.anchor))
+    try:
+        mtime = src.stat().st_mtime
+        return not any(p.stat().st_mtime >= mtime for d in dirs if d.is_dir()
+                       for p in d.glob("rod2d.run-*.nbi"))
+    except OSError:
+        return True
+
+
+# --------------------------------------------------------------------------- progress
+class _Plain:
+    """Progress for a stderr that is not a terminal (batch jobs, pipes): a plain line every
+    ``interval`` seconds (env RODSWEEP_PROGRESS_S, default 5) and one at the end."""
+
+    def __init__(self, console: Console, name: str, total: int, interval: float):
+        self.console, self.name, self.total, self.interval = console, name, total, interval
+        self.done = self.failed = 0
+        self.t0 = time.monotonic()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._tick, daemon=True)
+
+    def __enter__(self):
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self._stop.set()
+        self._thread.join(timeout=1)
+        self.report()
+        return False
+
+    def _tick(self):
+        while not self._stop.wait(self.interval):
+            self.report()
+
+    def report(self):
+        elapsed = time.monotonic() - self.t0
+        left = (f", about {elapsed / self.done * (self.total - self.done):.0f} s left"
+                if 0 < self.done < self.total else "")
+        self.console.print(f"{self.name}: {self.done}/{self.total} points finished, "
+                           f"{self.failed} failed, {elapsed:.0f} s elapsed{left}", highlight=False)
+
+    def advance(self, failed: bool):
+        self.done += 1
+        self.failed += int(failed)
+
+
+class _Rich:
+    def __init__(self, console: Console, name: str, total: int):
+        self.progress = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                                 TimeElapsedColumn(), TimeRemainingColumn(), console=console)
+        self.name, self.total = name, total
+
+    def __enter__(self):
+        self.progress.__enter__()
+        self.task = self.progress.add_task(self.name, total=self.total)
+        return self
+
+    def __exit__(self, *exc):
+        return self.progress.__exit__(*exc)
+
+    def advance(self, failed: bool):
+        self.progress.advance(self.task)
+
+
+class _Silent:
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+    def advance(self, failed: bool):
+        pass
+
+
+def _progress(console: Console, name: str, total: int, quiet: bool):
+    if quiet:
+        return _Silent()
+    if console.is_terminal:
+        return _Rich(console, name, total)
+    try:
+        interval = float(os.environ.get("RODSWEEP_PROGRESS_S", "5"))
+    except ValueError:
+        interval = 5.0
+    return _Plain(console, name, total, interval)
 
 
 def _describe(point: dict) -> str:
     return ", ".join(f"{k}={v}" for k, v in point.items() if v is not None)
 
 
+# --------------------------------------------------------------------------- the sweep
+def plan(study: Study, jobs: int) -> str:
+    """One line: points and the estimated work (limits' cost model)."""
+    return f"{study.name}: {study.work().line(jobs)}"
+
+
 def run_study(study: Study, *, out: str | Path | None = None, jobs: int = 2, backend: str = "loky",
               scheduler: str | None = None, resume: bool = False, quiet: bool = False,
-              argv: list[str] | None = None) -> Summary:
+              argv: list[str] | None = None, force: bool = False, strict: bool = False,
+              shutdown: bool = False, console: Console | None = None) -> Summary:
     """Run every point of ``study`` and write the results file ``out`` (default: the study's
     ``output.path``). ``resume`` keeps the rows already done in an existing file of the same
-    configuration. Raises SweepError for bad options, store.StoreError for an unusable file."""
-    if backend not in BACKENDS:
-        raise SweepError(f"--backend must be one of {', '.join(BACKENDS)} (got {backend!r})")
-    if scheduler and backend != "dask":
-        raise SweepError("--scheduler needs --backend dask")
-    jobs = n_workers(jobs)
+    configuration; ``force`` replaces a file of another study or configuration; ``strict``
+    makes poor-quality rows exit 4; ``shutdown`` stops the loky pool before returning.
+    Raises SweepError for bad options or an unusable backend, store.StoreError for an unusable
+    file. Progress, the plan and the results table go to ``console`` (stderr)."""
+    jobs = check_options(backend, jobs, scheduler)
+    console = console or Console(stderr=True, log_path=False, quiet=quiet)
     t0 = time.perf_counter()
     spec = studies.get(study.name)
     points, settings, run_ids = study.points(), study.settings(), study.run_ids()
     path = Path(out) if out is not None else study.output_path()
     settings["output"]["path"] = str(path)
+    columns = spec.table_columns()
+    if "quality" not in {c.name for c in columns}:
+        columns = (*columns[:-len(studies.STATUS_COLUMNS)], QUALITY_COLUMN,
+                   *columns[-len(studies.STATUS_COLUMNS):])
     rows = [{"run_id": rid, **p} for rid, p in zip(run_ids, points)]
-    writer = SweepWriter(path, study=study.name, columns=spec.table_columns(), rows=rows,
-                         config_text=study.text, config_resolved=study.resolved(), resume=resume,
-                         argv=argv)
-    todo = [i for i, s in enumerate(writer.statuses()) if s != "done"]
-    counts = {"done": 0, "failed": 0}
-    finished: set[int] = set()
+    warm_up = studies.resolve(spec.warm_up)
+    sig = _Signals()
+    writer, todo = None, []
+    with ExitStack() as stack, sig, warnings.catch_warnings():
+        warnings.filterwarnings("ignore", module="joblib")
+        warnings.filterwarnings("ignore", message=".*leaked.*")
+        try:
+            with sig.deferred():
+                writer = SweepWriter(path, study=study.name, columns=columns, rows=rows,
+                                     config_text=study.text, config_resolved=study.resolved(),
+                                     resume=resume, argv=argv, force=force,
+                                     on_wait=lambda m: console.print(m, style="yellow", highlight=False))
+            todo = [i for i, s in enumerate(writer.statuses()) if s != "done"]
+            writer.release()
+            console.print(plan(study, jobs) + (f" ({len(points) - len(todo)} already done)"
+                                                if len(todo) < len(points) else ""), highlight=False)
+            if todo:
+                if spec.warm_up.startswith("rodsweep.") and kernels_cold():
+                    console.print(f"compiling kernels (first run only, about {limits.COMPILE_S} s; "
+                                  "later runs load them from numba's cache)", highlight=False)
+                tw = time.perf_counter()
+                warm_up()
+                with sig.deferred():
+                    writer.set_attrs(warm_up_s=time.perf_counter() - tw)
+                stack.enter_context(_backend(backend, jobs, scheduler, warm_up))
+                _sweep(writer, spec, study, todo, points, console, quiet, sig)
+        except KeyboardInterrupt:
+            sig.stop_raising()
+        except (SweepError, StoreError):
+            sig.stop_raising()
+            raise
+        finally:
+            sig.stop_raising()
+            if writer is not None:
+                _finish(writer, sig, t0, console)
+            if shutdown and backend == "loky":
+                shutdown_workers()
+    table = writer.table_after
+    status = list(table["status"])
+    done = [i for i, s in enumerate(status) if s == "done"]
+    qualities: dict[str, int] = {}
+    for i in done:
+        q = (table["quality"][i] if "quality" in table else "") or "ok"
+        qualities[q] = qualities.get(q, 0) + 1
+    summary = Summary(path, study.name, len(points), len(done), status.count("failed"),
+                      len(points) - len(todo) if todo or writer is not None else 0,
+                      status.count("interrupted"), time.perf_counter() - t0, qualities,
+                      sig.received, strict)
+    if not quiet:
+        _results_table(console, study.name, spec, table)
+        if summary.n_poor:
+            console.print(f"warning: {summary.n_poor} point(s) finished with poor numerical "
+                          f"evidence ({summary.quality_text()}); see the 'quality' column"
+                          + ("" if strict else " (--strict makes this exit 4)"),
+                          style="yellow", highlight=False)
+    return summary
+
+
+def _finish(writer: SweepWriter, sig: _Signals, t0: float, console: Console) -> None:
+    """Mark rows still pending as interrupted (only those: finished rows are never relabelled),
+    close the file, and keep the final table for the summary."""
     try:
-        if todo:
-            warm_up = studies.resolve(spec.warm_up)
-            tw = time.perf_counter()
-            warm_up()
-            writer.set_attrs(warm_up_s=time.perf_counter() - tw)
-            _sweep(writer, spec, todo, points, study.model, jobs, backend, scheduler, warm_up,
-                   quiet, counts, finished)
-    except KeyboardInterrupt:
-        for i in todo:
-            if i not in finished:
-                writer.write_row(i, {"status": "interrupted", "message": "interrupted by the user"})
+        with sig.deferred():
+            g = writer.acquire(wait_s=10.0)[writer.study]
+            status = writer.statuses()
+            for i, s in enumerate(status):
+                if s == "pending":
+                    g["status"][i] = "interrupted"
+                    g["message"][i] = ("interrupted by SIGTERM" if sig.received == signal.SIGTERM
+                                       else "interrupted by the user")
+            writer.table_after = writer.table()
+            writer.close(time.perf_counter() - t0)
     finally:
-        wall = time.perf_counter() - t0
-        writer.close(wall)
-    return Summary(path, study.name, len(points), counts["done"] + len(points) - len(todo),
-                   counts["failed"], len(points) - len(todo), len(todo) - len(finished), wall)
+        writer.close()
 
 
-def _sweep(writer, spec, todo, points, model, jobs, backend, scheduler, warm_up, quiet, counts,
-           finished):
+def _sweep(writer, spec, study, todo, points, console, quiet, sig):
     flat = spec.name == "simulate" and len(points) == 1
     known = set(writer.columns) - {"run_id", *spec.point_axes, "status", "message", "wall_s"}
-    progress = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                        TimeElapsedColumn(), TimeRemainingColumn(),
-                        console=Console(stderr=True, log_path=False, quiet=quiet), disable=quiet)
-    with progress, _backend(backend, jobs, scheduler, warm_up):
-        task = progress.add_task(spec.name, total=len(todo))
+    with _progress(console, spec.name, len(todo), quiet) as progress:
         results = Parallel(return_as="generator_unordered", batch_size=1)(
-            delayed(_run_one)(i, spec.run_point, points[i], model) for i in todo)
-        for idx, row, arrays in results:
-            note, units = row.pop("_log", None), row.pop("_units", None)
-            unknown = sorted(set(row) - known - {"status", "message", "wall_s"})
-            if unknown and row["status"] == "done":
-                row = {"status": "failed", "wall_s": row["wall_s"],
-                       "message": f"run_point returned unknown columns {unknown}"}
-                arrays = None
-            writer.write_row(idx, row, arrays, units, flat=flat)
-            finished.add(idx)
-            counts[row["status"]] += 1
-            if note:
-                progress.console.log(Text(f"{_describe(points[idx])}: {note}"))
-            if row["status"] == "failed":
-                progress.console.log(Text(f"failed: {_describe(points[idx])}: {row['message']}",
-                                          style="yellow"))
-            progress.advance(task)
+            delayed(_run_one)(i, spec.run_point, points[i], study.model) for i in todo)
+        try:
+            for idx, row, arrays in results:
+                note, units = row.pop("_log", None), row.pop("_units", None)
+                unknown = sorted(set(row) - known - {"status", "message", "wall_s"})
+                if unknown and row["status"] == "done":
+                    row = {"status": "failed", "wall_s": row["wall_s"],
+                           "message": f"run_point returned unknown columns {unknown}"}
+                    arrays = None
+                if row["status"] == "done" and "quality" in writer.columns:
+                    row["quality"] = quality_of(spec.name, row, study.model)
+                writer.acquire()          # may wait for a reader: interruptible
+                with sig.deferred():      # the row and its status are written whole or not at all
+                    writer.write_row(idx, row, arrays, units, flat=flat)
+                    progress.advance(row["status"] == "failed")
+                if note and not quiet:
+                    console.log(Text(f"{_describe(points[idx])}: {note}"))
+                if row["status"] == "failed" and not quiet:
+                    console.log(Text(f"failed: {_describe(points[idx])}: {row['message']}",
+                                     style="yellow"))
+        finally:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                try:
+                    results.close()
+                except Exception:  # noqa: BLE001 - closing the generator after an interruption
+                    pass
+
+
+def _fmt(value) -> str:
+    if isinstance(value, (float, np.floating)):
+        return "" if math.isnan(float(value)) else f"{float(value):.4g}"
+    if isinstance(value, np.integer):
+        return "" if int(value) == -1 else str(int(value))
+    return str(value)
+
+
+def _results_table(console: Console, name: str, spec, table: dict) -> None:
+    """A short table of the key results on stderr (axes that vary, key columns, quality)."""
+    n = len(table["status"])
+    if not n:
+        return
+    axes = [a for a in spec.point_axes if a in table and len({_fmt(v) for v in table[a]}) > 1]
+    keys = [c for c in KEY_COLUMNS.get(name, ()) if c in table]
+    if not keys:
+        keys = [c for c in table if c not in ("run_id", *spec.point_axes, "status", "message",
+                                               "wall_s", "quality")][:2]
+    cols = [*axes, *keys, *(["quality"] if "quality" in table else []), "status"]
+    t = Table(title=f"{name}: key results", title_justify="left", show_edge=False, pad_edge=False)
+    for c in cols:
+        t.add_column(c, justify="right" if c in keys else "left")
+    for i in range(min(n, TABLE_ROWS)):
+        t.add_row(*[_fmt(table[c][i]) for c in cols])
+    console.print(t)
+    if n > TABLE_ROWS:
+        console.print(f"... {n - TABLE_ROWS} more rows: rodsweep export FILE", highlight=False)

@@ -1,5 +1,6 @@
 """Make the infrastructure tests' toy study (tests/_toy_study.py) available to the registry,
-to loky workers and to subprocesses, through RODSWEEP_STUDY_PLUGINS and PYTHONPATH."""
+to loky workers and to subprocesses, through RODSWEEP_STUDY_PLUGINS and PYTHONPATH; keep the
+loky pool alive between the CLI invocations of one test session (RODSWEEP_KEEP_WORKERS)."""
 
 import os
 import sys
@@ -7,6 +8,7 @@ from pathlib import Path
 
 TESTS = str(Path(__file__).resolve().parent)
 os.environ["RODSWEEP_STUDY_PLUGINS"] = "_toy_study"
+os.environ["RODSWEEP_KEEP_WORKERS"] = "1"     # the CLI would stop the loky pool after each sweep
 os.environ["PYTHONPATH"] = os.pathsep.join(filter(None, [TESTS, os.environ.get("PYTHONPATH")]))
 if TESTS not in sys.path:
     sys.path.insert(0, TESTS)

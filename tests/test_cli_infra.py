@@ -142,4 +142,4 @@ def test_basestate_and_simulate_figures_via_cli(tmp_path):
                         "E_end": 1.0}], [traj], flat=True)
     assert set(store.read_arrays(path, "simulate")) == set(traj)
     result = runner.invoke(app, ["plot", str(path), "-o", str(tmp_path / "s")])
-    assert result.exit_code == 0 and (tmp_path / "s" / "simulate.png").exists()
+    assert result.exit_code == 0 and list((tmp_path / "s").glob("simulate*.png"))
