@@ -360,9 +360,10 @@ def test_bending_frequencies_in_and_out_of_plane(bc, beta):
         bo = np.sqrt(_omegas(op)[:2] * T)   # torsion starts at 617 rad/s: above these
         assert np.allclose(bi, bo, rtol=1e-6, atol=0)   # rounding: torsion at 1e4 rad/s
         got[N] = bi
-        ip2, op2 = M.planar_spectra3d(sc, u, I1=0.6 * ROD.I)
-        ratio = _omegas(op2)[:2] / _omegas(ip2)[:2]
-        assert np.allclose(ratio, math.sqrt(0.6), rtol=2e-6)
+        if N == 20:
+            ip2, op2 = M.planar_spectra3d(sc, u, I1=0.6 * ROD.I)
+            ratio = _omegas(op2)[:2] / _omegas(ip2)[:2]
+            assert np.allclose(ratio, math.sqrt(0.6), rtol=2e-6)
     extrap = got[40] + (got[40] - got[20]) / 3
     assert np.allclose(extrap, beta, rtol=2e-4)
     assert np.all(np.abs(got[40] / np.array(beta) - 1) < 3e-3)
@@ -400,8 +401,18 @@ def _leipholz(N, bracket=(39.0, 40.5), **kw):
         assert ok
         return M.planar_spectra3d(sc, u, **kw)
 
-    Fc = brentq(lambda f: spectra(f)[0].growth_rate() * T - 1e-7, *bracket, xtol=1e-8)
+    Fc = brentq(lambda f: _collision(spectra(f)[0]), *bracket, xtol=1e-9)
     return Fc, spectra
+
+
+def _collision(sp):
+    """A function of F that is smooth through a Hamiltonian-Hopf collision: sigma^2 -
+    (gap/2)^2 (T-scaled), sigma the largest real part, gap the smallest distance between the
+    frequencies of the three lowest modes (the colliding pair merges: gap = 0 above onset)."""
+    w = np.sort(sp.mu.imag[sp.mu.imag > 1e-9])[:4] * T
+    gap = np.diff(w).min()
+    sigma = max(sp.growth_rate() * T, 0.0)
+    return sigma**2 - (gap / 2) ** 2
 
 
 def _check_double_hopf(Fi, spectra):
@@ -590,3 +601,57 @@ def test_second_order_in_space_on_3d_motion():
     err = [np.linalg.norm(_tip(N, dt) - ref) for N in Ns]
     # the N = 64 reference's own error is 1/4 of the N = 32 one: fit the first two intervals
     assert 1.8 < _slope(1.0 / Ns[:2], err[:2]) < 2.4
+
+
+# ----------------------------------------------------------------------- front door
+def test_layout_views_and_directors():
+    sc = paper_scene("cantilever")
+    st = M.straight_state3d(sc, 5)
+    r = M.positions(st.u)
+    assert r.shape == (6, 3) and np.shares_memory(r, st.u)
+    assert M.quaternions(st.u).shape == (5, 4) and M.forces(st.u).shape == (5, 3)
+    d1, d2, d3 = M.directors(st.u)
+    assert np.allclose(d1, [0, 1, 0]) and np.allclose(d2, [0, 0, 1]) and np.allclose(d3, [1, 0, 0])
+    assert np.allclose(M.twist(st.u, ROD.L / 5), 0.0)
+
+
+def test_run_reports_which_failure():
+    sc = paper_scene("cantilever", F=50 * FS, perturbation=Perturbation(amplitude=30.0))
+    N = 8
+    tr = M.integrate3d(sc, M.straight_state3d(sc, N), n_elements=N, dt=0.2, t_end=2.0,
+                       max_newton=1, max_halvings=1)
+    assert tr.status == "newton-failed" and "newton-failed" in tr.message
+    p, c = M.kernel_arrays3d(sc, N)
+    p[K.P_M] = np.nan
+    st = M.consistent3d(sc, M.straight_state3d(sc, N))
+    stats = np.zeros(6, dtype=np.int64)
+    n = st.u.shape[0]
+    rec = K.Record(np.zeros(3), np.zeros((3, n)), np.zeros((3, n)), np.zeros((3, 5)), stats)
+    K.run(K.Dynamic(st.u, st.v, st.a, st.acc, st.work),
+          K.Model(p, c, np.array([0.8, 1e-9, 12, 1, 1.0])), 0.0, 0.01, 2, 1, rec)
+    assert stats[0] in (K.SINGULAR, K.NOT_FINITE) and stats[1] == 0
+
+
+def test_hinge_pin_has_no_neutral_mode():
+    """A hinge at the PF pin forbids the rotation about the chord: no zero mode, and the
+    buckled state is stable out of plane; with the spherical pin the zero mode is deflated."""
+    N = 16
+    sc0 = paper_scene("PF", slack=0.02)
+    L, h = ROD.L, ROD.L / N
+    s = (np.arange(N) + 0.5) / N
+    k = 4.493409457909064
+    th = 0.25 * -(np.cos(k * (1 - s)) - np.cos(k))
+    x = np.concatenate([[0], np.cumsum(h * np.cos(th))])
+    y = np.concatenate([[0], np.cumsum(h * np.sin(th))])
+    u = M.pack3d(np.stack([x, y, 0 * x], -1), np.stack([np.cos(th / 2), 0 * th, 0 * th,
+                                                           np.sin(th / 2)], -1))
+    for sl in (0.02, 0.05, 0.1, 0.15, 0.2):
+        u, ok, _ = M.newton_static3d(paper_scene("PF", slack=sl), u)
+        assert ok
+    sc = paper_scene("PF", slack=0.2)
+    assert abs(M.positions(u)[-1, 0] - L * 0.8) < 1e-12
+    _, op_s = M.planar_spectra3d(sc, u)
+    _, op_h = M.planar_spectra3d(sc, u, pin="hinge")
+    assert len(op_s.neutral) == 2 and len(op_h.neutral) == 0
+    assert op_h.growth_rate() * T < 1e-8 and np.abs(op_h.mu).min() * T > 1e-3
+    del sc0

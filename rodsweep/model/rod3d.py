@@ -95,22 +95,30 @@ def _idx(N: int):
     return nodes, seg
 
 
+def _view(u, start, count, width):
+    """(count, width) rows at start + 11 k of a 1-D kernel vector: a writable view (strided);
+    for stacked vectors (..., n) a copy by fancy indexing."""
+    if u.ndim == 1 and u.flags.c_contiguous:
+        return np.lib.stride_tricks.as_strided(u[start:], shape=(count, width),
+                                               strides=(K.BLK * u.itemsize, u.itemsize))
+    return u[..., (start + K.BLK * np.arange(count))[:, None] + np.arange(width)]
+
+
 def positions(u: np.ndarray) -> np.ndarray:
-    """Node positions r, (..., N+1, 3), m."""
-    nodes, _ = _idx(n_elements_of(u))
-    return u[..., nodes[:, None] + np.arange(3)]
+    """Node positions r (N+1, 3), m: a view of a 1-D kernel vector ((..., N+1, 3) copy for
+    stacked vectors)."""
+    return _view(u, 2, n_elements_of(u) + 1, 3)
 
 
 def quaternions(u: np.ndarray) -> np.ndarray:
-    """Segment quaternions p, (..., N, 4) (scalar first)."""
-    _, seg = _idx(n_elements_of(u))
-    return u[..., seg[:, None] + 3 + np.arange(4)]
+    """Segment quaternions p (N, 4), scalar first (view / copy as :func:`positions`)."""
+    return _view(u, 5, n_elements_of(u), 4)
 
 
 def forces(u: np.ndarray) -> np.ndarray:
-    """Internal forces n (force of the part beyond s_j on the part before), (..., N, 3), N."""
-    _, seg = _idx(n_elements_of(u))
-    return u[..., seg[:, None] + 7 + np.arange(3)]
+    """Internal forces n (N, 3), N: force of the part beyond s_j on the part before (view /
+    copy as :func:`positions`)."""
+    return _view(u, 9, n_elements_of(u), 3)
 
 
 def q_mask(n_elements: int) -> np.ndarray:

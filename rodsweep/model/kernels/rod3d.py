@@ -447,11 +447,19 @@ def assemble(u, v, acc, t, p, c, ck, cv, ca, mode, R, B):
 
 @njit(cache=True)
 def band_solve(B, rhs, n):
-    """Solve A x = rhs in place by banded Gaussian elimination with partial pivoting (as rod2d).
-    ``B`` is destroyed. Returns OK or SINGULAR."""
+    """Solve A x = rhs in place by banded Gaussian elimination with partial pivoting (as rod2d),
+    tracking each row's last nonzero column so that updates skip the empty part of the band
+    (the 11-unknown blocks leave most of the 2 KL + KU + 1 band empty). ``B`` is destroyed.
+    Returns OK or SINGULAR."""
+    last = np.empty(n, dtype=np.int64)
+    for r in range(n):
+        last[r] = r
+        for idx in range(BW - 1, -1, -1):
+            if B[r, idx] != 0.0:
+                last[r] = min(r + idx - KL, n - 1)
+                break
     for k in range(n):
         rmax = min(k + KL, n - 1)
-        cmax = min(k + KL + KU, n - 1)
         piv = k
         amax = abs(B[k, KL])
         for r in range(k + 1, rmax + 1):
@@ -462,6 +470,7 @@ def band_solve(B, rhs, n):
         if not (amax > 0.0) or not math.isfinite(amax):
             return SINGULAR
         if piv != k:
+            cmax = max(last[k], last[piv])
             for col in range(k, cmax + 1):
                 tmp = B[k, col - k + KL]
                 B[k, col - k + KL] = B[piv, col - piv + KL]
@@ -469,17 +478,22 @@ def band_solve(B, rhs, n):
             tmp = rhs[k]
             rhs[k] = rhs[piv]
             rhs[piv] = tmp
+            li = last[k]
+            last[k] = last[piv]
+            last[piv] = li
         d = B[k, KL]
+        ck = last[k]
         for r in range(k + 1, rmax + 1):
             lf = B[r, k - r + KL] / d
             if lf != 0.0:
-                for col in range(k + 1, cmax + 1):
+                for col in range(k + 1, ck + 1):
                     B[r, col - r + KL] -= lf * B[k, col - k + KL]
                 rhs[r] -= lf * rhs[k]
+                if ck > last[r]:
+                    last[r] = ck
     for k in range(n - 1, -1, -1):
         s = rhs[k]
-        cmax = min(k + KL + KU, n - 1)
-        for col in range(k + 1, cmax + 1):
+        for col in range(k + 1, last[k] + 1):
             s -= B[k, col - k + KL] * rhs[col]
         rhs[k] = s / B[k, KL]
     return OK
