@@ -255,14 +255,28 @@ def fit(results: Annotated[Path, typer.Argument(help="HDF5 results file of a fre
                    f"{r['exponent_stderr']:.4f}   (5/6 = 0.8333, 4/3 = 1.3333)")
 
 
-@app.command(cls=_Command, epilog="Example: rodsweep plot crit.h5 -o figures/")
+class FigureFormat(str, Enum):
+    png = "png"
+    pdf = "pdf"
+    svg = "svg"
+
+
+@app.command(cls=_Command, epilog="Example: rodsweep plot crit.h5 -o figures/ --format pdf")
 def plot(results: ResultsArg,
          out: Annotated[Optional[Path], typer.Option(
-             "--out", "-o", help="Directory for the PNG files. [default: <results stem>-plots]",
-             show_default=False, metavar="DIR")] = None):
-    """Draw the figures that the file's study groups allow (PNG, headless)."""
+             "--out", "-o", help="Directory for the figure files. [default: <results stem>-plots]",
+             show_default=False, metavar="DIR")] = None,
+         format: Annotated[FigureFormat, typer.Option(
+             "--format", "-f", help="File format of the figures.")] = FigureFormat.png):
+    """Draw the figures that the file's study groups allow (PNG, PDF or SVG, headless).
+    Exits 3 when the file's studies hold no row to draw (all failed or pending)."""
+    from rodsweep.plots import NothingToPlot  # noqa: PLC0415 - keeps this edit inside the command
     try:
-        written = plot_results(results, out or results.with_name(results.stem + "-plots"))
+        written = plot_results(results, out or results.with_name(results.stem + "-plots"),
+                               fmt=format.value)
+    except NothingToPlot as exc:
+        typer.echo(str(exc), err=True)
+        raise typer.Exit(3) from None
     except StoreError as exc:
         _fail([str(exc)])
     except ImportError as exc:
@@ -271,3 +285,33 @@ def plot(results: ResultsArg,
         typer.echo(str(path))
     if not written:
         _fail([f"{results}: no study group with something to plot"])
+
+
+@app.command(cls=_Command, epilog="Example: rodsweep animate fig4.h5 -o fig4.gif --fps 25")
+def animate(results: ResultsArg,
+            point: Annotated[Optional[str], typer.Option(
+                "--point", "-p", help="Run id or row index of the run. [default: the first run "
+                "with a stored trajectory]", show_default=False, metavar="RUN_ID_OR_INDEX")] = None,
+            out: Annotated[Optional[Path], typer.Option(
+                "--out", "-o", help=".gif (pillow) or .mp4 (needs ffmpeg). "
+                "[default: <results stem>-<run>.gif]", show_default=False, metavar="PATH")] = None,
+            fps: Annotated[int, typer.Option("--fps", min=1, max=60, help="Frames per second.")] = 20,
+            max_frames: Annotated[int, typer.Option(
+                "--max-frames", min=2, max=2000, help="Frames at most (the run is decimated evenly).")] = 200,
+            trail: Annotated[Optional[float], typer.Option(
+                "--trail", min=0.0, help="Show the point paths over the last TRAIL seconds only. "
+                "[default: the whole run so far]", show_default=False)] = None):
+    """Animate one run of a simulate file: the rod over time with the paths of its tracked
+    material points. Exits 3 when no run has a stored trajectory (all failed)."""
+    from rodsweep.plots import NothingToPlot  # noqa: PLC0415 - matplotlib only when drawing
+    from rodsweep.plots.animate import AnimationError, animate_run  # noqa: PLC0415
+    try:
+        written = animate_run(results, out, point=point, fps=fps, max_frames=max_frames, trail=trail)
+    except NothingToPlot as exc:
+        typer.echo(str(exc), err=True)
+        raise typer.Exit(3) from None
+    except (StoreError, AnimationError) as exc:
+        _fail([str(exc)])
+    except ImportError as exc:
+        _fail([f"animating needs matplotlib and pillow: pip install matplotlib pillow ({exc})"])
+    typer.echo(str(written))
