@@ -12,12 +12,15 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from numba.core import event as numba_event
+from numba.core.dispatcher import Dispatcher
 
 from rodsweep.model.kernels import rod2d as K
 from rodsweep.model.rod3d import State3D
 from rodsweep.model.scene import Scene, paper_scene
 from rodsweep.model.solver import Solver
-from rodsweep.model.state import State, internal_forces, kernel_arrays, layout, straight_state
+from rodsweep.model.state import (State, energies, internal_forces, jacobian, kernel_arrays, layout,
+                                  straight_state)
 from rodsweep.solve.model3d import integrate3d
 
 #: kernel status -> the Trajectory's status text
@@ -162,10 +165,74 @@ def integrate(scene: Scene, state: State, *, solver: Solver, t_end: float,
         wall_s=time.perf_counter() - t0)
 
 
-def warm_up() -> float:
-    """Compile (or load from numba's cache) every kernel with the production argument types, in
-    the calling process, before workers start. Returns the seconds it took."""
+@dataclass(frozen=True)
+class WarmUp:
+    """What :func:`warm_up` did: ``seconds`` in all; ``compile_s`` of them spent compiling (the
+    outermost numba compile events; the rest is loading numba's on-disk cache and running the
+    tiny problems); ``compiled`` and ``loaded``: kernel specializations compiled and loaded from
+    the cache; ``parts``: what was warmed (statics, dynamics). Formats as ``seconds``."""
+
+    seconds: float
+    compile_s: float
+    compiled: int
+    loaded: int
+    parts: str
+
+    def __float__(self) -> float:
+        return self.seconds
+
+    def __format__(self, spec: str) -> str:
+        return format(self.seconds, spec)
+
+    def attrs(self) -> dict:
+        """Provenance attributes of a results file (``warm_up_*``)."""
+        return {"warm_up_compile_s": self.compile_s, "warm_up_compiled": self.compiled,
+                "warm_up_loaded": self.loaded, "warm_up_parts": self.parts}
+
+
+def _cache_counts() -> tuple[int, int]:
+    hits = misses = 0
+    for f in vars(K).values():
+        if isinstance(f, Dispatcher):
+            hits += sum(f.stats.cache_hits.values())
+            misses += sum(f.stats.cache_misses.values())
+    return hits, misses
+
+
+def _compile_seconds(buffer) -> float:
+    """Wall time covered by the outermost numba:compile events of a recorder's buffer."""
+    depth, total, start = 0, 0.0, 0.0
+    for ts, event in buffer:
+        if event.is_start:
+            depth += 1
+            if depth == 1:
+                start = ts
+        else:
+            depth -= 1
+            if depth == 0:
+                total += ts - start
+    return total
+
+
+def warm_up(*, points=None) -> WarmUp:
+    """Compile (or load from numba's cache) the planar kernels with the production argument
+    types, in the calling process, before workers start, so that workers only load the cache.
+
+    Statics (``rod2d.assemble`` through :func:`rodsweep.model.state.jacobian`, and
+    ``rod2d.energies``) are always warmed; dynamics (``rod2d.run`` and what it calls) unless
+    ``points`` (the sweep's point dicts) are given and every one has ``method: linear``: a
+    linear-stability sweep never integrates, and compiling the integrator is most of a cold
+    warm-up."""
     t0 = time.perf_counter()
+    h0, m0 = _cache_counts()
+    dynamics = points is None or any(p.get("method") != "linear" for p in points)
     sc = paper_scene("cantilever", F=0.1, drag="morrison")
-    integrate(sc, straight_state(sc, 4), solver=Solver(n_elements=4), t_end=0.02, save_dt=0.01)
-    return time.perf_counter() - t0
+    st = straight_state(sc, 4)
+    with numba_event.install_recorder("numba:compile") as rec:
+        jacobian(sc, st.u)
+        energies(sc, st.u)
+        if dynamics:
+            integrate(sc, st, solver=Solver(n_elements=4), t_end=0.02, save_dt=0.01)
+    h1, m1 = _cache_counts()
+    return WarmUp(time.perf_counter() - t0, _compile_seconds(rec.buffer), m1 - m0, h1 - h0,
+                  "statics+dynamics" if dynamics else "statics")
