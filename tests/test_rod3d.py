@@ -655,3 +655,49 @@ def test_hinge_pin_has_no_neutral_mode():
     assert len(op_s.neutral) == 2 and len(op_h.neutral) == 0
     assert op_h.growth_rate() * T < 1e-8 and np.abs(op_h.mu).min() * T > 1e-3
     del sc0
+
+
+# ----------------------------------------------------------------------- twist-bend
+def _twisted_ff(Phi, N):
+    """Straight clamped-clamped rod (slack 0) with the end-L clamp turned by Phi about the
+    axis: the discrete equilibrium has interior twist steps dphi and clamp half-steps delta with
+    sin(dphi) = 2 sin(delta) (equal moments (GJ/h) sin(dphi)) and (N-1) dphi + 2 delta = Phi;
+    n = 0 (a taut rod's tension is not unique; zero is Greenhill's case), lam from the residual.
+    Returns (u, kw, residual, twisting moment)."""
+    sc = paper_scene("FF", slack=0.0)
+    GJ = ROD.G * ROD.I3
+    h = ROD.L / N
+    dphi = brentq(lambda d: (N - 1) * d + 2 * math.asin(0.5 * math.sin(d)) - Phi, 0.0, 1.5)
+    phi = math.asin(0.5 * math.sin(dphi)) + dphi * np.arange(N)
+    q = np.stack([np.cos(phi / 2), np.sin(phi / 2), 0 * phi, 0 * phi], -1)
+    s = np.arange(N + 1) * h
+    u = M.pack3d(np.stack([s, 0 * s, 0 * s], -1), q)
+    kw = dict(end_quats=((1.0, 0.0, 0.0, 0.0), (math.cos(Phi / 2), math.sin(Phi / 2), 0.0, 0.0)))
+    R, _ = M.jacobian3d(sc, u, **kw)
+    u[2 + 11 * np.arange(N) + 10] = -np.sum(M.quaternions(u) * M.quaternions(R), -1)
+    R, _ = M.jacobian3d(sc, u, **kw)
+    return sc, u, kw, np.abs(R).max(), GJ / h * math.sin(dphi)
+
+
+@pytest.mark.slow
+def test_greenhill_twisted_clamped_rod():
+    """Twist-bend buckling (Greenhill's problem with built-in ends): a straight clamped-clamped
+    rod twisted by turning one clamp buckles when the twisting moment reaches M L/EI = 2.861 pi
+    = 8.9868. Closed form derived for the linearized Kirchhoff rod (EI w''' - i M w'' = const,
+    w = y + i z, w = w' = 0 at both ends): (e^{i th} - 1)(1 - i th/2) = i th, th = M L/EI, i.e.
+    tan(th/2) = th/2; the value 2.86 pi is the one quoted for Greenhill's clamped shaft
+    (Timoshenko & Gere, Theory of Elastic Stability, 2nd ed. 1961, sec. 2.14: 8.99 EI/L).
+    Measured: N = 20: 8.573, N = 40: 8.881, Richardson 8.984."""
+    got = []
+    for N in (20, 40):
+        def lam_min(Phi):
+            sc, u, kw, _, _ = _twisted_ff(Phi, N)
+            return (-(M.spectrum3d(sc, u, **kw).mu ** 2)).real.min()
+
+        Pc = brentq(lam_min, 9.0, 13.0, xtol=1e-9)
+        _, _, _, res, Mt = _twisted_ff(Pc, N)
+        assert res < 1e-9
+        got.append(Mt * ROD.L / ROD.EI)
+    x = brentq(lambda x: math.tan(x) - x, 4.4, 4.6)
+    assert abs(2 * x / (2.861 * math.pi) - 1) < 1e-3
+    assert abs(got[1] + (got[1] - got[0]) / 3 - 2 * x) < 1e-3 * 2 * x

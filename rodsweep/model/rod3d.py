@@ -8,7 +8,8 @@ d1 and d2, m^4; default ``rod.I``; about a planar state d2 = e_z, so EI2 is the 
 the out-of-plane bending stiffness), ``J`` (polar moment, default ``rod.I3``), ``pin``
 ("spherical": position fixed, moment free; "hinge": rotation about e_z only), ``pert_direction``
 (unit vector of the perturbation load, default +y) and ``ends`` (override the two end kinds, e.g.
-("free", "free") for invariance tests, which a Scene does not allow).
+("free", "free") for invariance tests, which a Scene does not allow) and ``end_quats`` (clamp
+frames as quaternions, e.g. a twisted clamp).
 """
 
 from __future__ import annotations
@@ -37,9 +38,12 @@ def _zquat(angle: float) -> np.ndarray:
 
 
 def kernel_arrays3d(scene: Scene, n_elements: int, *, I1=None, I2=None, J=None, pin="spherical",
-                    pert_direction=(0.0, 1.0, 0.0), ends=None) -> tuple[np.ndarray, np.ndarray]:
+                    pert_direction=(0.0, 1.0, 0.0), ends=None,
+                    end_quats=None) -> tuple[np.ndarray, np.ndarray]:
     """Float parameters ``p`` (P_SIZE,) and integer codes ``c`` (C_SIZE,) for the 3D kernel.
-    Rotary inertias are (m/A) I1, (m/A) I2, (m/A) J (zero when ``rod.rotary_inertia`` is off)."""
+    Rotary inertias are (m/A) I1, (m/A) I2, (m/A) J (zero when ``rod.rotary_inertia`` is off).
+    ``end_quats`` = (q0, qL) unit quaternions of the two clamps, overriding the scene's planar
+    clamp angles (e.g. a clamp turned about its tangent to impose a twist)."""
     N = int(n_elements)
     if N < 2:
         raise ValueError(f"n_elements must be an integer >= 2 (got {n_elements!r})")
@@ -75,6 +79,12 @@ def kernel_arrays3d(scene: Scene, n_elements: int, *, I1=None, I2=None, J=None, 
     p[K.P_RL:K.P_RL + 3] = scene.endL.x, scene.endL.y, 0.0
     p[K.P_Q0:K.P_Q0 + 4] = _zquat(scene.end0.angle)
     p[K.P_QL:K.P_QL + 4] = _zquat(scene.endL.angle)
+    if end_quats is not None:
+        for o, q in zip((K.P_Q0, K.P_QL), end_quats):
+            q = np.asarray(q, dtype=np.float64)
+            if q.shape != (4,) or not np.isclose(np.linalg.norm(q), 1.0, rtol=1e-12):
+                raise ValueError(f"end_quats must be two unit quaternions (got {end_quats!r})")
+            p[o:o + 4] = q
     p[K.P_PAMP] = scene.perturbation.amplitude * r.force_scale
     p[K.P_PDUR] = scene.perturbation.duration
     p[K.P_PDIR:K.P_PDIR + 3] = e
