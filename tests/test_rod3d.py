@@ -701,3 +701,23 @@ def test_greenhill_twisted_clamped_rod():
     x = brentq(lambda x: math.tan(x) - x, 4.4, 4.6)
     assert abs(2 * x / (2.861 * math.pi) - 1) < 1e-3
     assert abs(got[1] + (got[1] - got[0]) / 3 - 2 * x) < 1e-3 * 2 * x
+
+
+def test_torsional_modes_damped_at_flapping_step():
+    """The first torsional mode (617 rad/s, omega dt = 6.2 at dt = 0.01) started at 0.1 rad with
+    the rod at rest: generalized-alpha damps it without trouble. Measured over 1 s: rho_inf =
+    0.8: twist 0.096 -> 1.1e-3 rad (4.3 Newton iterations per step); rho_inf = 0.5: -> 5e-15 rad
+    (2.3 per step); rho_inf = 1 keeps it (0.089 rad)."""
+    sc = paper_scene("cantilever")
+    N = 20
+    s = (np.arange(N) + 0.5) * ROD.L / N
+    psi = 0.1 * np.sin(np.pi * s / (2 * ROD.L))
+    st = M.straight_state3d(sc, N)
+    M.quaternions(st.u)[:] = np.stack([np.cos(psi / 2), np.sin(psi / 2), 0 * psi, 0 * psi], -1)
+    out = {}
+    for rho in (0.8, 0.5, 1.0):
+        tr = M.integrate3d(sc, st, n_elements=N, dt=0.01, rho_inf=rho, t_end=1.0, save_dt=0.01)
+        assert tr.ok and tr.retried_steps == 0
+        tw = np.abs(tr.twist).max(-1)
+        out[rho] = tw[-1] / tw[0]
+    assert out[0.8] < 0.02 and out[0.5] < 1e-10 and out[1.0] > 0.8
