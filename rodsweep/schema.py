@@ -188,6 +188,21 @@ class EndsModel(_Model):
     pin: Literal["spherical", "hinge"] = "spherical"
 
 
+class ContinuationModel(_Model):
+    """The ``cycles`` study: continuation of the periodic-orbit branch in F (docs/cycles.md).
+    ``F_start`` None: (1 + start_margin) x the linear onset."""
+
+    F_start: Optional[Pos] = None
+    start_margin: Annotated[Num, Field(gt=0, le=1)] = 0.05
+    F_min: NonNeg = 0.0
+    F_max: Pos = 60.0
+    ds: Pos = 0.05
+    max_points: Annotated[Int, Field(ge=2)] = 40
+    t_settle: Pos = 100.0
+    T_max_factor: Annotated[Num, Field(gt=1)] = 4.0
+    multipliers: Annotated[Int, Field(ge=2)] = 8
+
+
 class StudyFile(_Model):
     """The whole study file."""
 
@@ -203,6 +218,7 @@ class StudyFile(_Model):
     solver: SolverModel = SolverModel()
     perturbation: PerturbationModel = PerturbationModel()
     output: OutputModel = OutputModel()
+    continuation: ContinuationModel = ContinuationModel()
 
     @model_validator(mode="before")
     @classmethod
@@ -220,5 +236,5 @@ class StudyFile(_Model):
 SECTION_MODELS = {(): StudyFile, ("rod",): RodModel, ("sweep",): SweepModel,
                   ("force",): ForceModel, ("solver",): SolverModel,
                   ("perturbation",): PerturbationModel, ("output",): OutputModel,
-                  ("ends",): EndsModel,
+                  ("ends",): EndsModel, ("continuation",): ContinuationModel,
                   ("sweep", "slack"): SlackRange, ("sweep", "F"): ForceRange}

@@ -367,7 +367,7 @@ def floquet(omap: OrbitMap, orb: Orbit, *, k: int = 12, ev: MapEval | None = Non
     nz = 4 * omap.m
     A = spla.LinearOperator((nz, nz), matvec=lambda x: jvp(omap, ev, x), dtype=float)
     k = min(k, nz - 2)
-    mu, vec = spla.eigs(A, k=k, which="LM", tol=1e-10, ncv=min(nz, max(2 * k + 1, 30)))
+    mu, vec = spla.eigs(A, k=k, which="LM", tol=1e-9, ncv=min(nz, max(2 * k + 1, 20)))
     order = np.argsort(-np.abs(mu))
     mu, vec = mu[order], vec[:, order]
     f = flow_direction(omap, ev) * _scales(omap, orb.T)
@@ -410,3 +410,274 @@ def from_integration(scene: Scene, start: State, *, solver: Solver, t_settle: fl
                     t_end=st.t + k * solver.dt, save_dt=solver.dt, s_points=(SIGNAL_S,),
                     init=False)
     return tr3.final, float(T), "ok"
+
+
+# ----------------------------------------------------------------------------- continuation
+#: event codes of a branch point (the study stores them per point)
+EVENTS = ("", "start", "fold", "pd", "torus", "hopf", "homoclinic", "remesh")
+
+
+@dataclass
+class Event:
+    """A special point of a branch: ``kind`` in fold | pd | torus | hopf | homoclinic, located
+    (corrected onto the branch, or extrapolated for the ends: see :func:`continue_branch`)."""
+
+    kind: str
+    F: float
+    T: float
+    amplitude: float
+    index: int
+    how: str = ""
+
+
+@dataclass
+class CycleBranch:
+    """A branch of periodic orbits in order of arclength (index 0 = one end). ``end`` says how
+    each direction stopped (F_min | F_max | hopf | homoclinic | max-points | failed: ...);
+    ``events`` the located special points, ``codes`` an EVENTS code per point."""
+
+    orbits: list
+    s: np.ndarray
+    events: list
+    end_down: str
+    end_up: str
+    codes: list
+    wall_s: float = 0.0
+
+    def column(self, name: str) -> np.ndarray:
+        return np.array([getattr(o, name) for o in self.orbits], dtype=float)
+
+
+def _metric(omap: OrbitMap, T0: float, F0: float) -> np.ndarray:
+    """Weights w of the arclength metric on X = (z, T, F): scaled z (positions / L etc., RMS over
+    components), T / T0, F / F0."""
+    nz = 4 * omap.m
+    return np.concatenate([_scales(omap, T0) / math.sqrt(nz), [1.0 / T0, 1.0 / F0]])
+
+
+def _X(omap, orb):
+    return np.concatenate([pack(omap, orb.state), [orb.T, orb.F]])
+
+
+def _psi_pd(orb) -> float:
+    nt = orb.nontrivial()
+    real = nt[np.abs(nt.imag) < 1e-9]
+    return float(real.real.min() + 1.0) if len(real) else float("nan")
+
+
+def _psi_torus(orb) -> float:
+    nt = orb.nontrivial()
+    cx = nt[np.abs(nt.imag) >= 1e-9]
+    return float(np.abs(cx).max() - 1.0) if len(cx) else float("nan")
+
+
+def _corrector(omap, X_guess, tau, w, template, *, tol, k_mu):
+    X_pred = X_guess
+    st = unpack(omap, X_pred[:-2], template)
+    ev, ok, its, prods, res = newton(omap, st, X_pred[-2], X_pred[-1], tol=tol,
+                                     arclength=(X_pred, tau, w))
+    orb = _orbit(omap, ev, ok, its, prods, res)
+    if orb.ok and k_mu:
+        floquet(omap, orb, k=k_mu, ev=ev)
+    return orb
+
+
+def _one_way(scene, solver, first: Orbit, second: Orbit, *, F_min, F_max, ds, max_points,
+             T_max, amp_min, tol, k_mu, log):
+    """Continue from the secant first -> second; returns (orbits after ``first``, events, end)."""
+    omap = make_map(scene, solver, second.n_steps)
+    w = _metric(omap, first.T, first.F)
+    out = [second]
+    events = []
+    ds_now, ds_max, ds_min = ds, 8 * ds, ds / 64
+    prev, cur = first, second
+    end = "max-points"
+    while len(out) < max_points:
+        if not (F_min <= cur.F <= F_max):
+            end = "F_min" if cur.F < F_min else "F_max"
+            break
+        if cur.amplitude < amp_min:
+            end = "hopf"
+            break
+        if cur.T > T_max:
+            end = "homoclinic"
+            break
+        # keep dt = T / n near the solver's dt (the period may change by a large factor)
+        n_want = max(8, int(round(cur.T / solver.dt)))
+        if abs(n_want / omap.n_steps - 1) > 0.25:
+            omap = make_map(scene, solver, n_want)
+            re = shoot(scene, cur.state, cur.T, solver=solver, n_steps=n_want, F=cur.F, tol=tol,
+                       multipliers=k_mu)
+            if not re.ok:
+                end = f"failed: re-discretization at F = {cur.F:.6g} N/m ({re.status})"
+                break
+            cur = re
+            out[-1] = cur
+            log(f"  re-discretized: n = {n_want} steps per period")
+        Xp, Xc = _X(omap, prev), _X(omap, cur)
+        sec = w * (Xc - Xp)
+        tau = sec / np.linalg.norm(sec)
+        while True:
+            X_guess = Xc + ds_now * tau / w
+            nxt = _corrector(omap, X_guess, tau, w, cur.state, tol=tol, k_mu=k_mu)
+            if nxt.ok:
+                break
+            ds_now /= 2
+            if ds_now < ds_min:
+                break
+        if not nxt.ok:
+            end = f"failed: no convergence past F = {cur.F:.6g} N/m ({nxt.status})"
+            break
+        log(f"  F = {nxt.F:.6g} N/m, T = {nxt.T:.6g} s, amplitude = {nxt.amplitude:.4g} m, "
+            f"|mu|max = {nxt.mu_max:.4g}, unstable = {nxt.n_unstable}, its = {nxt.iterations}")
+        # fold of cycles: F turns back
+        if (nxt.F - cur.F) * (cur.F - prev.F) < 0:
+            ev = _locate_fold(omap, prev, cur, nxt, w, tol=tol, k_mu=k_mu)
+            if ev is not None:
+                ev.index = len(out)
+                events.append(ev)
+        for kind, psi in (("pd", _psi_pd), ("torus", _psi_torus)):
+            a, b = psi(cur), psi(nxt)
+            if np.isfinite(a) and np.isfinite(b) and a * b < 0:
+                ev = _locate_root(omap, cur, nxt, a, b, w, kind, psi, tol=tol, k_mu=k_mu)
+                ev.index = len(out)
+                events.append(ev)
+        prev, cur = cur, nxt
+        out.append(cur)
+        ds_now = min(ds_now * 1.5, ds_max) if nxt.iterations <= 4 else ds_now
+    if end == "hopf" and len(out) >= 3:
+        F3 = np.array([o.F for o in out[-3:]])
+        a3 = np.array([o.amplitude for o in out[-3:]]) ** 2
+        cfit = np.polyfit(a3, F3, 1)
+        events.append(Event("hopf", float(cfit[1]), float(out[-1].T), 0.0, len(out),
+                            "amplitude^2 linear in F over the last 3 points, extrapolated to 0"))
+    elif end == "homoclinic":
+        Fh, how = _homoclinic_fit(out[-6:])
+        events.append(Event("homoclinic", Fh, float(cur.T), float(cur.amplitude), len(out),
+                            f"period beyond T_max = {T_max:.4g} s; {how}"))
+    return out, events, end
+
+
+def _homoclinic_fit(orbs) -> tuple[float, str]:
+    """F_h of T = a - b ln|F - F_h| (the period near a homoclinic orbit to a saddle with
+    unstable eigenvalue 1/b; e.g. Kuznetsov, ch. 6) fitted to the last points by least squares
+    in F_h; the last point's F when the fit is not possible."""
+    F = np.array([o.F for o in orbs])
+    T = np.array([o.T for o in orbs])
+    if len(F) < 4 or np.ptp(F) <= 0:
+        return float(F[-1]), "last point (too few points to fit)"
+    side = 1.0 if F[-1] < F[0] else -1.0      # approaching from above (side 1) or below
+    span = np.ptp(F)
+
+    def ssr(Fh):
+        x = np.log(np.abs(F - Fh))
+        A = np.vstack([np.ones_like(x), x]).T
+        _, r, *_ = np.linalg.lstsq(A, T, rcond=None)
+        return float(r[0]) if len(r) else 0.0
+    edge = F.min() if side > 0 else F.max()
+    grid = edge - side * span * np.geomspace(1e-6, 1.0, 200)
+    k = int(np.argmin([ssr(g) for g in grid]))
+    return float(grid[k]), "T = a - b ln|F - F_h| fitted to the last points"
+
+
+def _locate_fold(omap, a, b, c, w, *, tol, k_mu):
+    """Fold of cycles between a, b, c (b the extreme F): the extremum of the quadratic F(s)
+    through the three points, corrected onto the branch with the quadratic's tangent."""
+    Xs = [_X(omap, o) for o in (a, b, c)]
+    s1 = np.linalg.norm(w * (Xs[1] - Xs[0]))
+    s2 = s1 + np.linalg.norm(w * (Xs[2] - Xs[1]))
+    s = np.array([0.0, s1, s2])
+    F = np.array([a.F, b.F, c.F])
+    qa = np.polyfit(s, F, 2)
+    if qa[0] == 0:
+        return None
+    s_star = float(np.clip(-qa[1] / (2 * qa[0]), 0.0, s2))
+    # Lagrange interpolation of X and its s-derivative at s_star
+    L = np.array([np.prod([(s_star - s[j]) / (s[i] - s[j]) for j in range(3) if j != i])
+                  for i in range(3)])
+    dL = np.array([sum(np.prod([(s_star - s[j]) / (s[i] - s[j]) for j in range(3)
+                                if j not in (i, k)]) / (s[i] - s[k]) for k in range(3) if k != i)
+                   for i in range(3)])
+    X_guess = sum(Li * Xi for Li, Xi in zip(L, Xs))
+    tau = w * sum(Li * Xi for Li, Xi in zip(dL, Xs))
+    tau /= np.linalg.norm(tau)
+    orb = _corrector(omap, X_guess, tau, w, b.state, tol=tol, k_mu=k_mu)
+    if orb.ok:
+        return Event("fold", orb.F, orb.T, orb.amplitude, -1,
+                     "extremum of the quadratic F(s) through 3 points, corrected on the branch")
+    return Event("fold", float(np.polyval(qa, s_star)), float(np.interp(s_star, s, [a.T, b.T, c.T])),
+                 float(np.interp(s_star, s, [a.amplitude, b.amplitude, c.amplitude])), -1,
+                 "quadratic fit (corrector failed)")
+
+
+def _locate_root(omap, a, b, pa, pb, w, kind, psi, *, tol, k_mu, iters=3):
+    """Zero of the test function ``psi`` between branch points a and b by the secant method in
+    arclength, each iterate corrected onto the branch."""
+    Xa, Xb = _X(omap, a), _X(omap, b)
+    lo, hi, flo, fhi = 0.0, 1.0, pa, pb
+    best = (a if abs(pa) < abs(pb) else b)
+    for _ in range(iters):
+        th = lo - flo * (hi - lo) / (fhi - flo)
+        X_guess = (1 - th) * Xa + th * Xb
+        tau = w * (Xb - Xa)
+        tau /= np.linalg.norm(tau)
+        orb = _corrector(omap, X_guess, tau, w, a.state, tol=tol, k_mu=k_mu)
+        if not orb.ok:
+            break
+        f = psi(orb)
+        best = orb
+        if not np.isfinite(f):
+            break
+        if f * flo < 0:
+            hi, fhi = th, f
+        else:
+            lo, flo = th, f
+        if abs(f) < 1e-6:
+            break
+    return Event(kind, best.F, best.T, best.amplitude, -1, "secant on the test function")
+
+
+def continue_branch(scene: Scene, start: Orbit, *, solver: Solver, F_min: float, F_max: float,
+                    ds: float = 0.05, max_points: int = 40, T_max: float | None = None,
+                    amp_min: float | None = None, tol: float = 1e-9, multipliers: int = 8,
+                    dF0: float | None = None, log=lambda msg: None) -> CycleBranch:
+    """Pseudo-arclength continuation of the periodic orbit ``start`` in F, both ways (down first),
+    until F leaves [F_min, F_max], the amplitude falls below ``amp_min`` (default 1e-3 L: the
+    Hopf end), the period exceeds ``T_max`` (default 8 x the start's: the homoclinic end), a
+    corrector fails at the smallest step, or ``max_points`` points per direction.
+    ``ds`` is the step in the metric of :func:`_metric`; the second point of each direction is
+    found at fixed F = start.F -+ dF0 (default 0.5 % of F)."""
+    t0 = time.perf_counter()
+    T_max = T_max or 8 * start.T
+    amp_min = amp_min if amp_min is not None else 1e-3 * scene.rod.L
+    dF0 = dF0 or 0.005 * start.F
+    if not len(start.multipliers):
+        floquet(make_map(scene, solver, start.n_steps), start, k=multipliers)
+    sides = {}
+    for sign, name in ((-1, "down"), (1, "up")):
+        second = shoot(scene, start.state, start.T, solver=solver, n_steps=start.n_steps,
+                       F=start.F + sign * dF0, tol=tol, multipliers=multipliers)
+        if not second.ok:
+            sides[name] = ([], [], f"failed: second point ({second.status})")
+            continue
+        log(f"{name}: from F = {start.F:.6g} N/m")
+        sides[name] = _one_way(scene, solver, start, second, F_min=F_min, F_max=F_max, ds=ds,
+                               max_points=max_points, T_max=T_max, amp_min=amp_min, tol=tol,
+                               k_mu=multipliers, log=log)
+    down, ev_down, end_down = sides["down"]
+    up, ev_up, end_up = sides["up"]
+    orbits = list(reversed(down)) + [start] + up
+    nd = len(down)
+    events = [Event(e.kind, e.F, e.T, e.amplitude, nd - e.index, e.how) for e in ev_down] + \
+             [Event(e.kind, e.F, e.T, e.amplitude, nd + e.index, e.how) for e in ev_up]
+    codes = [""] * len(orbits)
+    codes[nd] = "start"
+    for e in events:
+        k = int(np.clip(e.index, 0, len(orbits) - 1))
+        codes[k] = e.kind if not codes[k] or codes[k] == "start" else codes[k] + "+" + e.kind
+    omap = make_map(scene, solver, start.n_steps)
+    w = _metric(omap, start.T, start.F)
+    X = [_X(omap, o) for o in orbits]
+    s = np.concatenate([[0.0], np.cumsum([np.linalg.norm(w * (X[i + 1] - X[i]))
+                                          for i in range(len(X) - 1)])])
+    return CycleBranch(orbits, s, events, end_down, end_up, codes, time.perf_counter() - t0)

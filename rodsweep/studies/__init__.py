@@ -171,3 +171,9 @@ register(StudySpec(
     "rodsweep.studies.simulate:COLUMNS", axis_defaults=(("F", 20.0),),
     help="Time integration of single scenes: energies, shapes and point trajectories.",
     example="rodsweep simulate configs/paper/fig4.yaml -o run.h5"))
+register(StudySpec(
+    "cycles", ("bc", "direction", "slack", "drag"), "rodsweep.studies.cycles:run_point",
+    "rodsweep.studies.cycles:COLUMNS",
+    help="Branch of periodic orbits (flapping) by shooting and continuation in F, with Floquet "
+         "stability: F_off, folds of cycles, Hopf and homoclinic ends (docs/cycles.md).",
+    example="rodsweep cycles configs/cycles-smoke.yaml -o cycles.h5"))

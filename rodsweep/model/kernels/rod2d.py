@@ -838,8 +838,6 @@ def orbit_tangent(tape, p, c, rho_inf, dt, n_steps, dz, ddt, dsf):
     ev = np.empty(n)
     eacc = np.empty(n)
     ea = np.empty(n)
-    w1v = np.empty(n)
-    w2v = np.empty(n)
     rhs = np.empty(n)
     ry = np.empty(2 * N)
     for s in range(n_steps):
@@ -864,10 +862,14 @@ def orbit_tangent(tape, p, c, rho_inf, dt, n_steps, dz, ddt, dsf):
                     ev[k] = 0.0
                     eacc[k] = 0.0
                     ea[k] = 0.0
-            band_matvec(tape.CB[s], ev, w1v, n)
-            band_matvec(tape.MB, eacc, w2v, n)
+            # C e_v + M e_acc: dR/dv has only the nodes' 2x2 drag blocks, dR/dacc is diagonal
+            CB = tape.CB[s]
             for k in range(n):
-                rhs[k] = -(w1v[k] + w2v[k]) - tape.FD[s, k] * dsf[i]
+                rhs[k] = -tape.MB[k, KL] * eacc[k] - tape.FD[s, k] * dsf[i]
+            for nd in range(N + 1):
+                ix, iy = 5 * nd, 5 * nd + 1
+                rhs[ix] -= CB[ix, KL] * ev[ix] + CB[ix, KL + 1] * ev[iy]
+                rhs[iy] -= CB[iy, KL - 1] * ev[ix] + CB[iy, KL] * ev[iy]
             band_lu_solve(tape.LU[s], tape.PIV[s], rhs, n)
             for k in range(n):
                 du[k] = rhs[k]
