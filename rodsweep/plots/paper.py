@@ -358,7 +358,7 @@ def paper_critical_figure(critical_paths, basestate_paths=()):
         else:
             lo, hi = table["F_cr_lo"][sel][order], table["F_cr_hi"][sel][order]
             yerr = np.vstack([F - lo, hi - F])
-            a.errorbar(sl[order], F, yerr=np.where(np.isfinite(yerr), yerr, 0), ls="none",
+            a.errorbar(sl[order], F, yerr=np.clip(np.nan_to_num(yerr), 0, None), ls="none",
                        marker=markers.get(drag, "x"), mfc="none", ms=8 if N == 50 else 11,
                        color=c, capsize=2, label=lab)
     a.set(xlabel="slack 1 - L_ee/L", ylabel="F_cr (N/m)", title="(a) critical follower force")

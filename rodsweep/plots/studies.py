@@ -45,7 +45,7 @@ def critical_figure(table: dict):
                 continue
             order = np.argsort(slack)
             yerr = np.vstack([F - lo, hi - F])[:, order]
-            ax.errorbar(slack[order], F[order], yerr=np.where(np.isfinite(yerr), yerr, 0),
+            ax.errorbar(slack[order], F[order], yerr=np.clip(np.nan_to_num(yerr), 0, None),
                         marker="o", ms=4, capsize=3, color=color[key], label=key)
         ax.set(title=f"drag: {drag}", xlabel="slack 1 - L_ee/L", ylabel="F_cr (N/m)")
     if len(axes) == 1:
