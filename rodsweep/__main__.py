@@ -1,5 +1,5 @@
 """``python -m rodsweep``: the same command line as the ``rodsweep`` entry point."""
 
-from rodsweep.cli import app
+from rodsweep.cli import main
 
-app(prog_name="rodsweep")
+main()

@@ -15,6 +15,7 @@ import csv
 import json
 import math
 import os
+import signal
 import sys
 from enum import Enum
 from pathlib import Path
@@ -26,8 +27,6 @@ from typer.core import TyperCommand
 from rodsweep import __version__, studies, sweep
 from rodsweep.config import ConfigError, load_study
 from rodsweep.store import StoreError, read_status, read_table, read_units
-from rodsweep.plots import plot_results
-from rodsweep.studies.frequency import power_laws
 
 
 class _Command(TyperCommand):
@@ -85,6 +84,28 @@ StrictOpt = Annotated[bool, typer.Option(
     "--strict", help="Exit 4 when a point finished with poor numerical evidence (quality not ok).")]
 
 
+#: True in the ``rodsweep`` process itself (:func:`main`), False under a test runner
+_STANDALONE = False
+
+
+def main() -> None:
+    """The ``rodsweep`` entry point: the typer app, and no signal tracebacks while it exits."""
+    global _STANDALONE
+    _STANDALONE = True
+    try:
+        app(prog_name="rodsweep")
+    finally:
+        _ignore_signals()
+
+
+def _ignore_signals() -> None:
+    """The work is done and written: a late SIGINT/SIGTERM must not print a traceback from the
+    interpreter's shutdown (joining loky's threads). Only in the real process."""
+    if _STANDALONE:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+
+
 def _fail(lines: list[str]) -> None:
     for line in lines:
         typer.echo(line, err=True)
@@ -98,7 +119,7 @@ def _version(value: bool) -> None:
 
 
 @app.callback()
-def main(version: Annotated[bool, typer.Option("--version", callback=_version, is_eager=True,
+def _root(version: Annotated[bool, typer.Option("--version", callback=_version, is_eager=True,
                                                help="Print the version and exit.")] = False):
     """Parameter sweeps of a planar elastic rod driven by follower forces.
 
@@ -135,6 +156,7 @@ def _run(expected: str | None, config: Path, out, jobs, backend, scheduler, resu
                                   scheduler=scheduler, resume=resume, quiet=quiet, argv=sys.argv,
                                   force=force, strict=strict,
                                   shutdown=not os.environ.get("RODSWEEP_KEEP_WORKERS"))
+        _ignore_signals()
     except (sweep.SweepError, StoreError) as exc:
         _fail([str(exc)])
     except Exception as exc:  # noqa: BLE001 - a backend's own failure: one line, exit 1
@@ -244,6 +266,7 @@ def fit(results: Annotated[Path, typer.Argument(help="HDF5 results file of a fre
         table, _ = read_table(results, "frequency")
     except StoreError as exc:
         _fail([str(exc)])
+    from rodsweep.studies.frequency import power_laws  # noqa: PLC0415 - numba/scipy: ~1 s per CLI start
     rows = power_laws(table, F_min=F_min, F_max=F_max)
     if not rows:
         _fail([f"{results}: no curve has two periodic points with {F_min} <= F <= {F_max}"])
@@ -270,7 +293,7 @@ def plot(results: ResultsArg,
              "--format", "-f", help="File format of the figures.")] = FigureFormat.png):
     """Draw the figures that the file's study groups allow (PNG, PDF or SVG, headless).
     Exits 3 when the file's studies hold no row to draw (all failed or pending)."""
-    from rodsweep.plots import NothingToPlot  # noqa: PLC0415 - keeps this edit inside the command
+    from rodsweep.plots import NothingToPlot, plot_results  # noqa: PLC0415 - matplotlib/scipy: ~1.3 s per CLI start
     try:
         written = plot_results(results, out or results.with_name(results.stem + "-plots"),
                                fmt=format.value)

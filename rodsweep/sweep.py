@@ -140,9 +140,9 @@ class _Signals:
     ignored while the sweep cleans up), except inside :meth:`deferred`, where the signal waits
     for the block's end. Installed only in the main thread."""
 
-    def __init__(self):
+    def __init__(self, ignore_after: bool = False):
         self.received: int | None = None
-        self.stopping = False
+        self.stopping, self.ignore_after = False, ignore_after
         self._depth, self._pending, self._old = 0, False, {}
 
     def __enter__(self):
@@ -153,7 +153,7 @@ class _Signals:
 
     def __exit__(self, *exc):
         for sig, handler in self._old.items():
-            signal.signal(sig, handler)
+            signal.signal(sig, signal.SIG_IGN if self.ignore_after else handler)
         return False
 
     def _handler(self, signum, frame):
@@ -281,7 +281,7 @@ def kernels_cold() -> bool:
     try:
         mtime = src.stat().st_mtime
         return not any(p.stat().st_mtime >= mtime for d in dirs if d.is_dir()
-                       for p in d.glob("rod2d.run-*.nbi"))
+                       for p in d.glob("rod2d.assemble-*.nbi"))
     except OSError:
         return True
 
@@ -382,7 +382,8 @@ def run_study(study: Study, *, out: str | Path | None = None, jobs: int = 2, bac
     """Run every point of ``study`` and write the results file ``out`` (default: the study's
     ``output.path``). ``resume`` keeps the rows already done in an existing file of the same
     configuration; ``force`` replaces a file of another study or configuration; ``strict``
-    makes poor-quality rows exit 4; ``shutdown`` stops the loky pool before returning.
+    makes poor-quality rows exit 4; ``shutdown`` (the CLI's process, which exits next) stops the
+    loky pool before returning and leaves SIGINT/SIGTERM ignored.
     Raises SweepError for bad options or an unusable backend, store.StoreError for an unusable
     file. Progress, the plan and the results table go to ``console`` (stderr)."""
     jobs = check_options(backend, jobs, scheduler)
@@ -398,7 +399,7 @@ def run_study(study: Study, *, out: str | Path | None = None, jobs: int = 2, bac
                    *columns[-len(studies.STATUS_COLUMNS):])
     rows = [{"run_id": rid, **p} for rid, p in zip(run_ids, points)]
     warm_up = studies.resolve(spec.warm_up)
-    sig = _Signals()
+    sig = _Signals(ignore_after=shutdown)   # the CLI's process exits next: no late tracebacks
     writer, todo = None, []
     with ExitStack() as stack, sig, warnings.catch_warnings():
         warnings.filterwarnings("ignore", module="joblib")
@@ -415,12 +416,16 @@ def run_study(study: Study, *, out: str | Path | None = None, jobs: int = 2, bac
                                                 if len(todo) < len(points) else ""), highlight=False)
             if todo:
                 if spec.warm_up.startswith("rodsweep.") and kernels_cold():
-                    console.print(f"compiling kernels (first run only, about {limits.COMPILE_S} s; "
+                    console.print(f"compiling kernels (first run only, up to about {limits.COMPILE_S} s; "
                                   "later runs load them from numba's cache)", highlight=False)
-                tw = time.perf_counter()
-                warm_up()
+                tw = time.perf_counter()   # the built-in warm-up compiles only what the points use
+                takes_points = "points" in (getattr(warm_up, "__kwdefaults__", None) or {})
+                info = warm_up(points=points) if takes_points else warm_up()
+                if getattr(info, "compiled", 0):
+                    console.print(f"kernels compiled in {info.compile_s:.0f} s", highlight=False)
                 with sig.deferred():
-                    writer.set_attrs(warm_up_s=time.perf_counter() - tw)
+                    writer.set_attrs(warm_up_s=time.perf_counter() - tw,
+                                     **(info.attrs() if hasattr(info, "attrs") else {}))
                 stack.enter_context(_backend(backend, jobs, scheduler, warm_up))
                 _sweep(writer, spec, study, todo, points, console, quiet, sig)
         except KeyboardInterrupt:
@@ -434,24 +439,24 @@ def run_study(study: Study, *, out: str | Path | None = None, jobs: int = 2, bac
                 _finish(writer, sig, t0, console)
             if shutdown and backend == "loky":
                 shutdown_workers()
-    table = writer.table_after
-    status = list(table["status"])
-    done = [i for i, s in enumerate(status) if s == "done"]
-    qualities: dict[str, int] = {}
-    for i in done:
-        q = (table["quality"][i] if "quality" in table else "") or "ok"
-        qualities[q] = qualities.get(q, 0) + 1
-    summary = Summary(path, study.name, len(points), len(done), status.count("failed"),
-                      len(points) - len(todo) if todo or writer is not None else 0,
-                      status.count("interrupted"), time.perf_counter() - t0, qualities,
-                      sig.received, strict)
-    if not quiet:
-        _results_table(console, study.name, spec, table)
-        if summary.n_poor:
-            console.print(f"warning: {summary.n_poor} point(s) finished with poor numerical "
-                          f"evidence ({summary.quality_text()}); see the 'quality' column"
-                          + ("" if strict else " (--strict makes this exit 4)"),
-                          style="yellow", highlight=False)
+        table = writer.table_after
+        status = list(table["status"])
+        done = [i for i, s in enumerate(status) if s == "done"]
+        qualities: dict[str, int] = {}
+        for i in done:
+            q = (table["quality"][i] if "quality" in table else "") or "ok"
+            qualities[q] = qualities.get(q, 0) + 1
+        summary = Summary(path, study.name, len(points), len(done), status.count("failed"),
+                          len(points) - len(todo) if todo or writer is not None else 0,
+                          status.count("interrupted"), time.perf_counter() - t0, qualities,
+                          sig.received, strict)
+        if not quiet:
+            _results_table(console, study.name, spec, table)
+            if summary.n_poor:
+                console.print(f"warning: {summary.n_poor} point(s) finished with poor numerical "
+                              f"evidence ({summary.quality_text()}); see the 'quality' column"
+                              + ("" if strict else " (--strict makes this exit 4)"),
+                              style="yellow", highlight=False)
     return summary
 
 
