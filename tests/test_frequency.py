@@ -1,10 +1,15 @@
-"""Limit cycles: the FFT frequency against the zero-crossing period, convergence in dt and h,
-and the cycle-averaged power balance of a steady state."""
+"""Limit cycles: the FFT frequency against the zero-crossing period, convergence in dt and h
+(measured orders, Richardson refinement), the cycle-averaged power balance of a steady state,
+and the per-process cache of base states and branches (same results, hit or miss)."""
 
+import math
+
+import numpy as np
 import pytest
 
+from rodsweep.solve import branches
 from rodsweep.solve.statics import base_state
-from rodsweep.solve.frequency import measure
+from rodsweep.solve.frequency import ORDER_DT, ORDER_H, measure
 from rodsweep.schema import StudyFile
 from rodsweep.studies.frequency import run_point
 from rodsweep.model.solver import Solver
@@ -28,11 +33,62 @@ def test_fft_agrees_with_zero_crossings_and_power_balances(bc, slack, F, drag):
     assert abs(r.power_balance) < 0.01
 
 
+@pytest.mark.slow
 def test_frequency_converges_in_dt_and_h():
     f = {key: _measure("FF", 0.3, 20.0, "morrison", N=N, dt=dt).estimate.freq_hz
          for key, (N, dt) in {"coarse": (25, 0.02), "mid": (50, 0.01), "fine": (100, 0.005)}.items()}
     assert abs(f["mid"] - f["fine"]) < 0.5 * abs(f["coarse"] - f["fine"])
     assert f["mid"] == pytest.approx(f["fine"], rel=0.01)
+
+
+def _order(f1, f2, f4):
+    return math.log2((f1 - f2) / (f2 - f4))
+
+
+def test_frequency_error_is_second_order_in_h_and_refine_extrapolates():
+    """The observed order in h (N = 20, 40, 80 at one dt, so the time error is common) is the
+    ORDER_H that refine uses; the row of refine: richardson at N = 20 extrapolates towards the
+    converged frequency and estimates the error of its N = 20 value."""
+    f = {N: _measure("FF", 0.3, 20.0, "morrison", N=N, dt=0.02).estimate.freq_hz
+         for N in (20, 40, 80)}
+    assert _order(f[20], f[40], f[80]) == pytest.approx(ORDER_H, abs=0.3)
+    study = StudyFile(study="frequency", solver={"n_elements": 20, "dt": 0.02, "t_end": 40.0,
+                                                 "t_max": 200.0, "refine": "richardson"})
+    row = run_point({"bc": "FF", "direction": "towards-fixed", "slack": 0.3, "drag": "morrison",
+                     "F": 20.0}, study)
+    assert row["frequency_hz"] == f[20]    # the (N, dt) value, as with refine: none
+    assert row["refine_runs"] in ("N,2N", "N,2N,dt/2")
+    # against the converged value of docs/performance.md (Richardson from N = 100, 200 and
+    # dt = 0.0025, 0.005): the extrapolation removes most of the error it estimates
+    ref = 0.549919
+    assert abs(row["frequency_ext"] - ref) < 0.2 * abs(f[20] - ref)
+    assert row["frequency_err"] == pytest.approx(abs(f[20] - ref), rel=0.3)
+
+
+def test_frequency_error_is_second_order_in_dt():
+    """Observed order in dt at N = 24 (dt = 0.02, 0.01, 0.005: the asymptotic range)."""
+    f = {dt: _measure("FF", 0.3, 20.0, "morrison", N=24, dt=dt).estimate.freq_hz
+         for dt in (0.02, 0.01, 0.005)}
+    assert _order(f[0.02], f[0.01], f[0.005]) == pytest.approx(ORDER_DT, abs=0.4)
+
+
+def test_cached_branch_gives_the_same_points_in_any_order():
+    """A sweep over F shares its scene's base state and branch; a point's result is the same
+    whether the cache was hit or missed, and whatever F came first (bitwise)."""
+    def run(F, cache):
+        sc = paper_scene("FF", slack=0.3, F=F, drag="morrison")
+        u0 = branches.cached_base_state(sc, 12).u
+        return measure(sc, u0, solver=Solver(n_elements=12, dt=0.04), t_end=10.0, t_max=10.0,
+                       save_dt=0.05, cache=cache).trajectory["y"]
+    forces = (6.0, 20.0, 3.0)
+    fresh = {F: run(F, cache=False) for F in forces}
+    branches.clear_cache()
+    for order in (forces, forces[::-1]):
+        branches.clear_cache()
+        for F in order:
+            assert np.array_equal(run(F, cache=True), fresh[F])
+        assert branches.CACHE_STATS["branch_misses"] == 1
+        assert branches.CACHE_STATS["branch_hits"] == 2 and branches.CACHE_STATS["base_hits"] == 2
 
 
 def test_no_oscillation_below_onset_is_flagged():
