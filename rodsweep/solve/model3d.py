@@ -12,6 +12,7 @@ from rod2d's by O(h^2) (discrete Darboux vector (2/h) sin(dtheta/2) against dthe
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse.linalg as spla
 
 from rodsweep.model import rod3d as R3
 from rodsweep.model.scene import Scene
@@ -28,14 +29,33 @@ def kw3d(scene: Scene) -> dict:
             "pert_direction": scene.perturbation.vector}
 
 
-def lift(scene: Scene, u2d: np.ndarray, F: float | None = None) -> np.ndarray:
+def lift(scene: Scene, u2d: np.ndarray, F: float | None = None, *, tol: float = 1e-11,
+         max_it: int = 30) -> np.ndarray:
     """The 3D model's planar static state next to the rod2d state ``u2d`` at force ``F``
-    (default scene.F): embedded, then Newton on the 3D residual."""
+    (default scene.F): embedded, then Newton on the in-plane block of the 3D residual with the
+    out-of-plane unknowns held at 0. The reflection z -> -z makes the out-of-plane residual
+    vanish identically at planar states, and the in-plane block has no symmetry mode (the 3D
+    static Jacobian of a round FF or PF rod is singular: the state can turn about the chord)."""
     N = (u2d.shape[0] - 2) // 5
-    u3, ok, _ = R3.newton_static3d(scene, R3.embed_planar(u2d, N), F=F, **kw3d(scene))
-    if not ok:
-        raise BaseStateError("the planar state did not converge on the 3D discretization")
-    return u3
+    kw = kw3d(scene)
+    u = R3.embed_planar(u2d, N)
+    even, _ = R3._blocks(scene, u, **kw)
+    idx = np.flatnonzero(even)
+    qm = R3.q_mask(N)
+    pos = qm & ((np.arange(u.shape[0]) - 2) % R3.K.BLK < 3)
+    L = scene.rod.L
+    for _ in range(max_it):
+        R, J = R3.jacobian3d(scene, u, F=F, **kw)
+        J = J.tocsc()[idx][:, idx]
+        du = spla.spsolve(J.tocsc(), -R[idx])
+        if not np.all(np.isfinite(du)):
+            break
+        u[idx] += du
+        step = np.zeros_like(u)
+        step[idx] = du
+        if max(np.abs(step[pos]).max() / L, np.abs(step[qm & ~pos]).max()) < tol:
+            return u
+    raise BaseStateError("the planar state did not converge on the 3D discretization")
 
 
 def base_state3d(scene: Scene, n_elements: int) -> np.ndarray:

@@ -39,7 +39,7 @@ from rodsweep.model.solver import Solver
 from rodsweep.model.state import State
 from rodsweep.solve.branches import static_branch
 from rodsweep.solve.model3d import integrate3d, kw3d, lift, planar_blocks
-from rodsweep.solve.statics import newton_static
+from rodsweep.solve.statics import BaseStateError, newton_static
 
 
 @dataclass(frozen=True)
@@ -86,10 +86,14 @@ class OopOnset:
 def oop_onset(scene: Scene, base_u: np.ndarray, *, F_max: float, rtol: float = 1e-5,
               n_scan: int = 30) -> OopOnset:
     """Walk the planar static branch from the F = 0 state ``base_u`` to ``F_max`` (or its first
-    fold) and locate the first out-of-plane loss of stability (bracket between branch points,
-    then Brent's method on the growth rate to ``rtol``)."""
+    fold) and locate the first out-of-plane loss of stability: bracketed between branch points,
+    then Brent's method on the growth rate to ``rtol``. Out-of-plane (lateral) buckling of a
+    pre-stressed arch can come just before the in-plane fold, so when the coarse branch shows
+    none, its last stretch before the fold is re-walked with steps 30x, then 900x finer (as
+    :func:`rodsweep.solve.stability.onset` locates the fold). Near the fold the 3D
+    discretization's own planar branch ends O(h^2) earlier than rod2d's; points past it count as
+    missing, not as unstable."""
     ds = max(F_max / scene.rod.force_scale / n_scan, 0.05)
-    branch = static_branch(scene, base_u, F_max=F_max, ds=ds, max_ds=ds, stop_at_fold=True)
     tol = _rate_tol(scene)
     evals = 0
 
@@ -99,27 +103,54 @@ def oop_onset(scene: Scene, base_u: np.ndarray, *, F_max: float, rtol: float = 1
         if not ok:
             return None
         evals += 1
-        return oop_static(scene.with_(F=F), u)
+        try:
+            return oop_static(scene.with_(F=F), u)
+        except BaseStateError:   # past the 3D discretization's own fold (O(h^2) before rod2d's)
+            return None
 
-    prev = None
-    last = branch.first_segment()
-    for k in range(last + 1):
-        res = check(float(branch.F[k]), branch.u[k])
-        if res is None:
-            continue
-        if res.growth > tol:
+    def scan(branch, first):
+        """(onset or None, index of the last stable point)."""
+        prev = None
+        for k in range(branch.first_segment() + 1):
+            res = check(float(branch.F[k]), branch.u[k])
+            if res is None:
+                continue
+            if res.growth <= tol:
+                prev = k
+                continue
             if prev is None:
-                return OopOnset("unstable-at-zero", float(branch.F[k]), res.omega, F_max, evals)
+                if first:
+                    return OopOnset("unstable-at-zero", float(branch.F[k]), res.omega, F_max,
+                                    evals), None
+                continue
             Fa, ua, Fb, ub = float(branch.F[prev]), branch.u[prev], float(branch.F[k]), branch.u[k]
             Fc = brentq(lambda Fx, a=(Fa, ua, Fb, ub): _excess(check(Fx, _between(Fx, *a)), tol),
                         Fa, Fb, xtol=rtol * Fb, rtol=1e-12)
-            rc = check(Fc, _between(Fc, Fa, ua, Fb, ub))
-            hopf = rc is not None and rc.omega > 1e-6 / scene.rod.time_scale
+            # the kind from the eigenvalue that crossed: the rightmost one just past the crossing
+            # (at the crossing itself the neutral modes of an undamped rod tie with it)
+            F_past = min(Fc * (1 + 100 * rtol), Fb)
+            past = check(F_past, _between(F_past, Fa, ua, Fb, ub)) or res
+            hopf = past.omega > 1e-6 / scene.rod.time_scale
             return OopOnset("hopf" if hopf else "divergence", Fc,
-                            rc.omega if hopf else float("nan"), F_max, evals)
-        prev = k
-    searched = float(branch.F[last]) if last < len(branch.F) else F_max
-    return OopOnset("none", float("nan"), float("nan"), searched, evals)
+                            past.omega if hopf else float("nan"), F_max, evals), prev
+        return None, prev
+
+    branch = static_branch(scene, base_u, F_max=F_max, ds=ds, max_ds=ds, stop_at_fold=True)
+    found, last_ok = scan(branch, True)
+    ds_fine = ds
+    for _pass in range(2):
+        if found is not None or not branch.folds:
+            break
+        # re-walk from the last point checked stable (later ones may lie past the 3D fold)
+        k0 = max(branch.first_segment() - 1, 0) if last_ok is None else min(
+            last_ok, max(branch.first_segment() - 1, 0))
+        ds_fine /= 30
+        branch = static_branch(scene, branch.u[k0], F0=float(branch.F[k0]), F_max=F_max * 10,
+                               ds=ds_fine, max_ds=ds_fine, stop_at_fold=True, max_points=400)
+        found, last_ok = scan(branch, False)
+    if found is not None:
+        return found
+    return OopOnset("none", float("nan"), float("nan"), float(branch.F.max()), evals)
 
 
 def _between(F, Fa, ua, Fb, ub):
