@@ -48,7 +48,7 @@ from rich.text import Text
 from rodsweep import limits, studies
 from rodsweep.config import Study
 from rodsweep.schema import StudyFile
-from rodsweep.store import StoreError, SweepWriter
+from rodsweep.store import SweepWriter
 
 BACKENDS = ("loky", "dask", "sequential")
 #: the quality column the sweep adds to studies that declare none
@@ -232,13 +232,15 @@ def connect_timeout() -> float:
 
 
 @contextmanager
-def _backend(backend: str, jobs: int, scheduler: str | None, warm_up):
+def _backend(backend: str, jobs: int, scheduler: str | None):
+    """Connect the backend (before any file is touched) and yield ``warm_workers(warm_up)``, a
+    function that warms every worker once the parent has filled numba's cache."""
     if backend == "sequential":
         with parallel_config(backend="sequential"):
-            yield
+            yield lambda warm_up: None
     elif backend == "loky":
         with parallel_config(backend="loky", n_jobs=jobs):
-            yield
+            yield lambda warm_up: None
     else:
         from dask.distributed import Client, LocalCluster  # noqa: PLC0415 - optional dependency
         cluster = client = None
@@ -253,9 +255,8 @@ def _backend(backend: str, jobs: int, scheduler: str | None, warm_up):
             else:
                 cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, dashboard_address=None)
                 client = Client(cluster)
-            client.run(warm_up)  # fill each worker's numba cache before the first task
             with parallel_config(backend="dask", n_jobs=-1):
-                yield
+                yield client.run   # fill each worker's numba cache before the first task
         finally:
             if client is not None:
                 client.close()
@@ -400,11 +401,13 @@ def run_study(study: Study, *, out: str | Path | None = None, jobs: int = 2, bac
     rows = [{"run_id": rid, **p} for rid, p in zip(run_ids, points)]
     warm_up = studies.resolve(spec.warm_up)
     sig = _Signals(ignore_after=shutdown)   # the CLI's process exits next: no late tracebacks
-    writer, todo = None, []
+    writer, todo, reason = None, [], None
+    console.print(plan(study, jobs), highlight=False)
     with ExitStack() as stack, sig, warnings.catch_warnings():
         warnings.filterwarnings("ignore", module="joblib")
         warnings.filterwarnings("ignore", message=".*leaked.*")
         try:
+            warm_workers = stack.enter_context(_backend(backend, jobs, scheduler))
             with sig.deferred():
                 writer = SweepWriter(path, study=study.name, columns=columns, rows=rows,
                                      config_text=study.text, config_resolved=study.resolved(),
@@ -412,8 +415,9 @@ def run_study(study: Study, *, out: str | Path | None = None, jobs: int = 2, bac
                                      on_wait=lambda m: console.print(m, style="yellow", highlight=False))
             todo = [i for i, s in enumerate(writer.statuses()) if s != "done"]
             writer.release()
-            console.print(plan(study, jobs) + (f" ({len(points) - len(todo)} already done)"
-                                                if len(todo) < len(points) else ""), highlight=False)
+            if len(todo) < len(points):
+                console.print(f"{study.name}: {len(points) - len(todo)} points already done, "
+                              f"{len(todo)} to run", highlight=False)
             if todo:
                 if spec.warm_up.startswith("rodsweep.") and kernels_cold():
                     console.print(f"compiling kernels (first run only, up to about {limits.COMPILE_S} s; "
@@ -426,17 +430,18 @@ def run_study(study: Study, *, out: str | Path | None = None, jobs: int = 2, bac
                 with sig.deferred():
                     writer.set_attrs(warm_up_s=time.perf_counter() - tw,
                                      **(info.attrs() if hasattr(info, "attrs") else {}))
-                stack.enter_context(_backend(backend, jobs, scheduler, warm_up))
+                warm_workers(warm_up)
                 _sweep(writer, spec, study, todo, points, console, quiet, sig)
         except KeyboardInterrupt:
             sig.stop_raising()
-        except (SweepError, StoreError):
+        except BaseException as exc:
             sig.stop_raising()
+            reason = f"the sweep stopped: {exc}"
             raise
         finally:
             sig.stop_raising()
             if writer is not None:
-                _finish(writer, sig, t0, console)
+                _finish(writer, sig, t0, reason)
             if shutdown and backend == "loky":
                 shutdown_workers()
         table = writer.table_after
@@ -460,9 +465,9 @@ def run_study(study: Study, *, out: str | Path | None = None, jobs: int = 2, bac
     return summary
 
 
-def _finish(writer: SweepWriter, sig: _Signals, t0: float, console: Console) -> None:
+def _finish(writer: SweepWriter, sig: _Signals, t0: float, reason: str | None) -> None:
     """Mark rows still pending as interrupted (only those: finished rows are never relabelled),
-    close the file, and keep the final table for the summary."""
+    with the signal or ``reason`` as message; close the file; keep the table for the summary."""
     try:
         with sig.deferred():
             g = writer.acquire(wait_s=10.0)[writer.study]
@@ -470,8 +475,8 @@ def _finish(writer: SweepWriter, sig: _Signals, t0: float, console: Console) -> 
             for i, s in enumerate(status):
                 if s == "pending":
                     g["status"][i] = "interrupted"
-                    g["message"][i] = ("interrupted by SIGTERM" if sig.received == signal.SIGTERM
-                                       else "interrupted by the user")
+                    g["message"][i] = (reason or "interrupted by SIGTERM" if sig.received == signal.SIGTERM
+                                       else reason or "interrupted by the user")
             writer.table_after = writer.table()
             writer.close(time.perf_counter() - t0)
     finally:

@@ -158,3 +158,82 @@ def test_mirrored_scene_names_and_defaults_agree():
     assert schema.RodModel().model_dump() == vars(scene.Rod())
     assert set(schema.DRAG_NAMES) == set(scene.DRAG_LAWS)
     assert set(scene.DIRECTION_TO_END.values()) == set(scene.DIRECTIONS)
+
+
+# --------------------------------------------------------------------------- guard rails
+ABSURD = {   # measured before the limits: 16 GB in 40 s; 4e10 steps at 0/1; 90 s of silence...
+    "N": ("study: critical\nsolver: {n_elements: 10000000}\n",
+          ["bad.yaml:2:22:", "solver.n_elements", "limit of 2000", "--allow-large"]),
+    "steps": ("study: simulate\nsolver: {dt: 1e-9, t_end: 40}\n",
+              ["bad.yaml:2:14:", "solver.dt", "4e+10 time steps", "--allow-large"]),
+    "points": ("study: critical\nsweep:\n  slack: {start: 0.1, stop: 0.5, num: 1000000}\n",
+               ["bad.yaml:3:10:", "sweep.slack", "1000000 points", "limit of 10000"]),
+    "memory": ("study: simulate\nsolver: {n_elements: 1500, t_end: 2000, t_max: 2000}\n"
+               "output: {save_dt: 0.01}\n",
+               ["bad.yaml:3:19:", "output.save_dt", "GB", "RUN_MEMORY_MAX"]),
+    "one step": ("study: simulate\nsolver: {dt: 1.0, t_end: 0.5}\n",
+                 ["bad.yaml:2:14:", "solver.dt", "at least 10 time steps"]),
+    "slack 0.99": ("study: critical\nsweep: {slack: 0.99}\n",
+                   ["bad.yaml:2:16:", "sweep.slack", "less than or equal to 0.6"]),
+    "recursive alias": ("study: critical\nsweep: &a [*a]\n",
+                        ["bad.yaml:2:12:", "recursive alias"]),
+    "billion laughs": ("study: critical\na0: &a0 [x, x, x, x, x, x, x, x, x, x]\n" + "".join(
+        f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}"] * 10) + "]\n" for i in range(1, 10)),
+        ["bad.yaml:1:1:", "aliases expand to", "YAML_NODES_MAX"]),
+    "deep nesting": ("study: critical\nx: " + "[" * 3000 + "]" * 3000 + "\n",
+                     ["bad.yaml:2:", "nested deeper than 32"]),
+    "NUL byte": ("study: critical\nsolver:\n  dt: 0.01\x00\n", ["bad.yaml:3:11:", "NUL byte"]),
+}
+
+
+@pytest.mark.parametrize("case", list(ABSURD))
+def test_absurd_inputs_exit_2_fast_and_located(tmp_path, case):
+    import time
+    text, expected = ABSURD[case]
+    path = tmp_path / "bad.yaml"
+    path.write_text(text)
+    t0 = time.monotonic()
+    result = runner.invoke(app, ["run", str(path), "-o", str(tmp_path / "bad.h5")])
+    assert time.monotonic() - t0 < 5
+    assert result.exit_code == 2 and "Traceback" not in result.output, result.output
+    message = result.stderr.replace(str(tmp_path) + "/", "")
+    assert all(line.startswith("bad.yaml:") for line in message.strip().splitlines()), message
+    for piece in expected:
+        assert piece in message, (piece, message)
+    assert not (tmp_path / "bad.h5").exists()
+
+
+def test_absurd_inputs_stay_small_in_a_process_of_their_own(tmp_path):
+    """The installed command on the three worst inputs: exit 2 within 5 s, < 500 MB peak."""
+    import resource
+    import subprocess
+    import sys
+    import time
+    for case in ("N", "points", "billion laughs"):
+        path = tmp_path / "bad.yaml"
+        path.write_text(ABSURD[case][0])
+        t0 = time.monotonic()
+        res = subprocess.run([sys.executable, "-m", "rodsweep", "run", str(path)],
+                             capture_output=True, text=True, timeout=30)
+        assert res.returncode == 2 and time.monotonic() - t0 < 5, (case, res.stderr)
+    assert resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss < 500 * 1024   # KiB
+
+
+def test_allow_large_lifts_the_machine_limits_only():
+    text = "study: critical\nsolver: {n_elements: 3000}\n"
+    with pytest.raises(ConfigError, match="limit of 2000"):
+        parse_study(text)
+    assert parse_study(text, allow_large=True).model.solver.n_elements == 3000
+    with pytest.raises(ConfigError, match="at least 10 time steps"):   # an engine limit stays
+        parse_study("study: simulate\nsolver: {dt: 1.0, t_end: 0.5}\n", allow_large=True)
+
+
+def test_work_estimate_counts_steps_and_points():
+    sim = parse_study("study: simulate\nsweep: {F: [1, 2, 3]}\nsolver: {dt: 0.01, t_end: 10}\n")
+    work = sim.work()
+    assert work.n_points == 3 and work.steps_per_point == 1000 and work.cpu_s > 0
+    assert work.line(2).startswith("3 points, 1e+03 time steps per point")
+    freq = parse_study("study: frequency\nsolver: {t_end: 40, t_max: 400}\n").work()
+    assert freq.steps_per_point == 4000 and freq.steps_worst == 40000
+    lin = parse_study("study: critical\nsweep: {slack: [0.1, 0.2]}\n").work()
+    assert lin.steps_per_point == 0 and lin.cpu_s > 0       # eigenvalues, no time steps
