@@ -281,6 +281,23 @@ def buckled_ff(slack, N, **kw):
     return u
 
 
+def buckled_pf(slack, N):
+    """Planar PF base state (pin at end L) by continuation in slack from the clamped-pinned
+    Euler mode theta = -(cos(k (1 - s/L)) - cos k), tan k = k."""
+    h = ROD.L / N
+    s = (np.arange(N) + 0.5) / N
+    k = 4.493409457909064
+    th = 0.25 * -(np.cos(k * (1 - s)) - np.cos(k))
+    x = np.concatenate([[0], np.cumsum(h * np.cos(th))])
+    y = np.concatenate([[0], np.cumsum(h * np.sin(th))])
+    u = M.pack3d(np.stack([x, y, 0 * x], -1),
+                 np.stack([np.cos(th / 2), 0 * th, 0 * th, np.sin(th / 2)], -1))
+    for sl in np.append(np.arange(0.02, slack, 0.03), slack):
+        u, ok, _ = M.newton_static3d(paper_scene("PF", slack=sl), u)
+        assert ok
+    return u
+
+
 def test_embed_planar_round_trip():
     rng = np.random.default_rng(3)
     N = 6
@@ -552,23 +569,49 @@ def test_free_rod_conserves_energy_and_angular_momentum_to_second_order():
     assert _slope(dts, eE) > 1.7 and _slope(dts, eL) > 1.7
 
 
-@pytest.mark.parametrize("drag", ["stokes", "morrison"])
-def test_power_balance_second_order(drag):
+@pytest.mark.parametrize("bc,drag,pin", [("cantilever", "stokes", "spherical"),
+                                         ("cantilever", "morrison", "spherical"),
+                                         ("FF", "morrison", "spherical"),
+                                         ("PF", "morrison", "hinge")])
+def test_power_balance_second_order(bc, drag, pin):
     """E_B + E_K - E(0) = W_F - D + W_pert under follower force, drag and an out-of-plane kick
-    (I1 != I2, so the motion is not planar): the residual is 4x smaller at dt/2."""
+    (I1 = 0.6 I2, so the motion is not planar): the residual is ~4x smaller at dt/2 (measured
+    4.01, 4.01, 3.85, 4.07; at dt = 0.01 it is 1.8e-4, 2.1e-4, 1.1e-3, 2.3e-4 of max |W_pert|). Cantilever from the straight state, FF and PF (hinge) from slack 0.2."""
     N = 16
-    sc = paper_scene("cantilever", F=25 * FS, drag=drag,
+    sc = paper_scene(bc, slack=0.2, F=(25 if bc == "cantilever" else 15) * FS, drag=drag,
                      perturbation=Perturbation(amplitude=20.0, duration=0.5))
-    kw = dict(I1=0.6 * ROD.I, pert_direction=(0.0, 0.6, 0.8))
+    u0 = {"cantilever": lambda: M.straight_state3d(sc, N).u, "FF": lambda: buckled_ff(0.2, N),
+          "PF": lambda: buckled_pf(0.2, N)}[bc]()
+    kw = dict(I1=0.6 * ROD.I, pert_direction=(0.0, 0.6, 0.8), pin=pin)
     res = []
     for dt in (0.02, 0.01):
-        tr = M.integrate3d(sc, M.straight_state3d(sc, N), n_elements=N, dt=dt, t_end=4.0,
+        tr = M.integrate3d(sc, M.rest_state3d(u0), n_elements=N, dt=dt, t_end=4.0,
                            save_dt=0.04, newton_tol=1e-11, **kw)
         assert tr.ok
         assert np.abs(tr.r[..., 2]).max() > 0.01 * ROD.L
+        if pin == "hinge":
+            assert np.abs(M.quaternions(tr.u)[:, -1, 1:3]).max() < 1e-12
         res.append(np.abs(tr.energy_residual).max() / np.abs(tr.W_pert).max())
-    assert res[1] < 1e-3
+    assert res[1] < 2e-3
     assert 3.0 < res[0] / res[1] < 5.5
+
+
+def test_bent_about_the_stiff_axis_is_twist_unstable():
+    """A planar PF state (spherical pin) of a rod with I1 < I2 is bent about its stiffer axis
+    (d2 = e_z): turning the material frame about the tangent lowers the bending energy, resisted
+    only by GJ and rho J (lateral-torsional instability): a real eigenvalue, measured
+    1.34 1/s (I1 = 0.9 I2) and 570 1/s (I1 = 0.6 I2) at slack 0.2, N = 16; stable with a hinge
+    or with I1 > I2."""
+    N = 16
+    u = buckled_pf(0.2, N)
+    sc = paper_scene("PF", slack=0.2)
+    for f in (0.9, 0.6):
+        _, op = M.planar_spectra3d(sc, u, I1=f * ROD.I)
+        assert op.growth_rate() > 1.0 and abs(op.rightmost.imag) < 1e-9
+    _, op = M.planar_spectra3d(sc, u, I1=1.2 * ROD.I)
+    assert op.growth_rate() * T < 1e-8
+    _, op = M.planar_spectra3d(sc, u, I1=0.6 * ROD.I, pin="hinge")
+    assert op.growth_rate() * T < 1e-8
 
 
 # ----------------------------------------------------------------------- convergence orders
@@ -636,25 +679,14 @@ def test_hinge_pin_has_no_neutral_mode():
     """A hinge at the PF pin forbids the rotation about the chord: no zero mode, and the
     buckled state is stable out of plane; with the spherical pin the zero mode is deflated."""
     N = 16
-    sc0 = paper_scene("PF", slack=0.02)
-    L, h = ROD.L, ROD.L / N
-    s = (np.arange(N) + 0.5) / N
-    k = 4.493409457909064
-    th = 0.25 * -(np.cos(k * (1 - s)) - np.cos(k))
-    x = np.concatenate([[0], np.cumsum(h * np.cos(th))])
-    y = np.concatenate([[0], np.cumsum(h * np.sin(th))])
-    u = M.pack3d(np.stack([x, y, 0 * x], -1), np.stack([np.cos(th / 2), 0 * th, 0 * th,
-                                                           np.sin(th / 2)], -1))
-    for sl in (0.02, 0.05, 0.1, 0.15, 0.2):
-        u, ok, _ = M.newton_static3d(paper_scene("PF", slack=sl), u)
-        assert ok
+    u = buckled_pf(0.2, N)
+    L = ROD.L
     sc = paper_scene("PF", slack=0.2)
     assert abs(M.positions(u)[-1, 0] - L * 0.8) < 1e-12
     _, op_s = M.planar_spectra3d(sc, u)
     _, op_h = M.planar_spectra3d(sc, u, pin="hinge")
     assert len(op_s.neutral) == 2 and len(op_h.neutral) == 0
     assert op_h.growth_rate() * T < 1e-8 and np.abs(op_h.mu).min() * T > 1e-3
-    del sc0
 
 
 # ----------------------------------------------------------------------- twist-bend
