@@ -58,7 +58,7 @@ ConfigArg = Annotated[Path, typer.Argument(help="YAML study file (reference: con
 OutOpt = Annotated[Optional[Path], typer.Option(
     "--out", "-o", help="HDF5 results file. [default: output.path, else <config stem>.h5]",
     show_default=False, metavar="PATH")]
-JobsOpt = Annotated[int, typer.Option("--jobs", "-j", envvar="RODSWEEP_JOBS",
+JobsOpt = Annotated[int, typer.Option("--jobs", "-j", envvar="RODSWEEP_JOBS", metavar="N",
                                       help="Parallel workers (-1 = all cores).",
                                       rich_help_panel="Parallelism")]
 BackendOpt = Annotated[Backend, typer.Option(
@@ -67,7 +67,7 @@ BackendOpt = Annotated[Backend, typer.Option(
 SchedulerOpt = Annotated[Optional[str], typer.Option(
     "--scheduler", help="Address of an existing Dask scheduler, e.g. tcp://head:8786 (with "
     "--backend dask; without it a local cluster of --jobs workers is started).",
-    rich_help_panel="Parallelism", show_default=False)]
+    rich_help_panel="Parallelism", show_default=False, metavar="ADDRESS")]
 ResumeOpt = Annotated[bool, typer.Option(
     "--resume", help="Continue OUT: keep the points already done, rerun the others.")]
 QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="No plan, progress, per-point "
@@ -130,11 +130,13 @@ def _root(version: Annotated[bool, typer.Option("--version", callback=_version, 
 
 
 def _dry_run(study, jobs: int) -> None:
-    points = study.points()
+    """The points (one line each, "-" where an axis collapsed) and the plan, on stdout."""
     axes = list(study.spec.point_axes)
-    typer.echo("  ".join(["#", *axes]))
-    for i, p in enumerate(points):
-        typer.echo("  ".join([str(i), *("" if p[a] is None else str(p[a]) for a in axes)]))
+    cells = [["#", *axes]] + [[str(i), *("-" if p[a] is None else str(p[a]) for a in axes)]
+                              for i, p in enumerate(study.points())]
+    widths = [max(len(r[k]) for r in cells) for k in range(len(cells[0]))]
+    for r in cells:
+        typer.echo("  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip())
     typer.echo(sweep.plan(study, jobs))
 
 
@@ -151,7 +153,7 @@ def _run(expected: str | None, config: Path, out, jobs, backend, scheduler, resu
         workers = sweep.check_options(backend.value, jobs, scheduler)
         if dry_run:
             _dry_run(study, workers)
-            raise typer.Exit(0)
+            return
         summary = sweep.run_study(study, out=out, jobs=jobs, backend=backend.value,
                                   scheduler=scheduler, resume=resume, quiet=quiet, argv=sys.argv,
                                   force=force, strict=strict,
@@ -290,13 +292,15 @@ def plot(results: ResultsArg,
              "--out", "-o", help="Directory for the figure files. [default: <results stem>-plots]",
              show_default=False, metavar="DIR")] = None,
          format: Annotated[FigureFormat, typer.Option(
-             "--format", "-f", help="File format of the figures.")] = FigureFormat.png):
+             "--format", "-f", help="File format of the figures.")] = FigureFormat.png,
+         dpi: Annotated[int, typer.Option("--dpi", min=30, max=600,
+                                          help="Resolution of PNG files (and of images in PDF/SVG).")] = 120):
     """Draw the figures that the file's study groups allow (PNG, PDF or SVG, headless).
     Exits 3 when the file's studies hold no row to draw (all failed or pending)."""
     from rodsweep.plots import NothingToPlot, plot_results  # noqa: PLC0415 - matplotlib/scipy: ~1.3 s per CLI start
     try:
         written = plot_results(results, out or results.with_name(results.stem + "-plots"),
-                               fmt=format.value)
+                               fmt=format.value, dpi=dpi)
     except NothingToPlot as exc:
         typer.echo(str(exc), err=True)
         raise typer.Exit(3) from None

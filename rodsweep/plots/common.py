@@ -122,8 +122,11 @@ def done(table: dict) -> np.ndarray:
 
 
 def series_key(table: dict, i: int) -> str:
+    """``FF``, ``PF (towards-fixed)``: the end condition, with the force direction where it
+    tells something (PF rods, and any rod pushed away from its fixed end)."""
     direction = table["direction"][i] if "direction" in table else ""
-    return table["bc"][i] + (f" ({direction})" if direction else "")
+    show = direction and (table["bc"][i] == "PF" or direction == "away-from-fixed")
+    return table["bc"][i] + (f" ({direction})" if show else "")
 
 
 def run_label(table: dict, i: int) -> str:

@@ -44,17 +44,28 @@ def period_shapes_figure(runs: list[tuple[str, dict]], n_snapshots: int = 8):
         ax.set(aspect="equal", xlabel="x (m)", ylabel="y (m)",
                title=f"{label.replace(', slack', chr(10) + 'slack')}\nT = {period:.3g} s (f = {1 / period:.3g} Hz)")
         ax.title.set_fontsize("medium")
-    fig.colorbar(cm.ScalarMappable(norm=norm, cmap="viridis"), ax=list(axes), label="phase t/T",
-                 shrink=0.7)
-    fig.text(0.01, 0.01, "grey: paths of the tracked material points; square: clamped end",
-             fontsize="x-small", color="0.35")
+    fig.colorbar(cm.ScalarMappable(norm=norm, cmap="viridis"), ax=list(axes),
+                 label="phase t/T in the last period", shrink=0.7)
+    fig.suptitle("centreline over the last full period; grey: paths of the tracked material "
+                 "points; square: clamped end", fontsize="small", color="0.3")
     return fig
 
 
-def _extrema(v: np.ndarray) -> list[int]:
-    """Indices of the strict local extrema of v (sign changes of its increments)."""
+def _extrema(v: np.ndarray, min_swing: float = 0.1) -> list[int]:
+    """Indices of the local extrema of v (sign changes of its increments), without the small
+    wiggles: adjacent extrema closer than ``min_swing`` of the range of v are dropped in pairs."""
     d = np.diff(v)
-    return [i for i in range(1, len(v) - 1) if d[i - 1] * d[i] < 0]
+    ext = [i for i in range(1, len(v) - 1) if d[i - 1] * d[i] < 0]
+    tol = min_swing * float(np.ptp(v))
+    changed = True
+    while changed and len(ext) > 1:
+        changed = False
+        for n in range(len(ext) - 1):
+            if abs(v[ext[n + 1]] - v[ext[n]]) < tol:
+                del ext[n:n + 2]
+                changed = True
+                break
+    return ext
 
 
 def energy_exchange_figure(traj: dict, title: str = "", n_periods: int = 3,
@@ -271,7 +282,7 @@ def paper_frequency_figure(tables, fit_factor: float = 3.0):
     allF = np.concatenate([s["F"] for s in series.values()]) if series else np.array([1.0, 10.0])
     allf = np.concatenate([s["f"] for s in series.values()]) if series else np.array([1.0, 10.0])
     ok = np.isfinite(allf) & (allf > 0)
-    if ok.any():
+    if ok.any() and np.ptp(allF[ok]) > 0:
         F0, f0 = float(np.max(allF[ok])), float(np.nanmedian(allf[ok][allF[ok] == np.max(allF[ok])]))
         grid = np.geomspace(np.min(allF[ok]), F0, 20)
         handles.append(ax.plot(grid, f0 * (grid / F0) ** REFERENCE_SLOPE, "k:", lw=1.2)[0])

@@ -100,7 +100,7 @@ def frequency_figure(table: dict):
         F = table["F"][fit_rows]
         line = draw_fit(ax, F, a, b, c)
         line.set_label("  " + fit_label(b, se, F.min(), F.max(), fit_rows.size))
-    if fitted.any():
+    if fitted.any() and np.ptp(table["F"][ok]) > 0:
         F, f = table["F"][fitted], table[name][fitted]
         F0, f0 = np.exp(np.mean(np.log(F))), np.exp(np.mean(np.log(f)))
         grid = np.geomspace(table["F"][ok].min(), table["F"][ok].max(), 20)
