@@ -97,7 +97,7 @@ class Summary:
     def quality_text(self) -> str:
         ok = sum(n for q, n in self.qualities.items() if q in OK_QUALITIES)
         parts = [f"{ok} ok"] + [f"{n} {q}" for q, n in sorted(self.qualities.items(),
-                                                              key=lambda kv: -kv[1])
+                                                              key=lambda kv: (-kv[1], kv[0]))
                                 if q not in OK_QUALITIES]
         return ", ".join(parts)
 

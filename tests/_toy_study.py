@@ -2,7 +2,8 @@
 
 Registered as study ``toy`` when this module is imported, which happens through
 ``RODSWEEP_STUDY_PLUGINS=_toy_study`` (see tests/conftest.py). The point function is
-deterministic; ``F == 13`` raises; ``TOY_SLEEP`` (s) slows every point; ``TOY_MARKERS`` names a
+deterministic; ``F == 13`` raises; ``F == 7`` / ``F == 8`` finish with quality ``not-steady`` /
+``not-periodic`` (the sweep adds the quality column); ``TOY_SLEEP`` (s) slows every point; ``TOY_MARKERS`` names a
 directory where each call leaves a file (to count how often points ran).
 """
 
@@ -37,7 +38,9 @@ def run_point(point: dict, study) -> dict:
         raise ValueError("unlucky force 13 N/m")
     slack = 0.0 if point["slack"] is None else point["slack"]
     value = F * (1.0 + slack) + _BC[point["bc"]] + study.solver.dt
+    quality = {7.0: "not-steady", 8.0: "not-periodic"}.get(F, "ok")
     return {"value": value, "n_calls": int(F), "label": f"{point['bc']}/{point['drag']}",
+            "quality": quality,
             "_arrays": {"t": np.linspace(0.0, 1.0, 4), "curve": np.full((4, 2), value)},
             "_units": {"t": "s", "curve": "m"}}
 

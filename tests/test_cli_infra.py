@@ -19,7 +19,8 @@ from rodsweep.plots.common import fit_power_law
 from rodsweep.studies import AXIS_COLUMNS, RUN_ID_COLUMN, STATUS_COLUMNS, Column
 
 runner = CliRunner()
-COMMANDS = ["critical", "frequency", "simulate", "basestate", "run", "plot", "export", "fit"]
+COMMANDS = ["critical", "frequency", "simulate", "basestate", "run", "plot", "export", "fit",
+            "status"]
 
 
 @pytest.mark.parametrize("command", COMMANDS)
@@ -27,10 +28,23 @@ def test_help_is_complete(command):
     result = runner.invoke(app, [command, "--help"], env={"TERMINAL_WIDTH": "200"})
     assert result.exit_code == 0
     assert "Example: rodsweep " in result.stdout
-    expected = {"plot": ["--out"], "export": ["--format", "--study"], "fit": ["--F-min", "--F-max"]}.get(
-        command, ["--out", "--jobs", "--resume", "--quiet", "--backend", "--scheduler"])
+    expected = {"plot": ["--out"], "export": ["--format", "--study", "--units"],
+                "fit": ["--F-min", "--F-max"], "status": []}.get(
+        command, ["--out", "--jobs", "--resume", "--quiet", "--backend", "--scheduler", "--dry-run",
+                  "--allow-large", "--force", "--strict"])
     for option in expected:
         assert option in result.stdout, option
+    usage = result.stdout.splitlines()[0]
+    assert "{" not in usage and "<bool>" not in result.stdout, usage   # plain usage and options
+
+
+def test_help_shows_defaults_in_brackets_and_completion_is_offered():
+    result = runner.invoke(app, ["critical", "--help"], env={"TERMINAL_WIDTH": "200"})
+    text = " ".join(result.stdout.split())
+    assert "[default: output.path, else <config stem>.h5]" in text
+    assert "critical [OPTIONS] CONFIG" in text and "-j, --jobs N" in text
+    root = runner.invoke(app, ["--help"])
+    assert "--install-completion" in root.stdout and "status" in root.stdout
 
 
 def test_version_and_module_entry_point():
@@ -65,6 +79,19 @@ def test_export_csv_and_json(tmp_path):
     assert [d["status"] for d in data] == list(table["status"])
     failed = [d for d in data if d["status"] == "failed"]
     assert failed and all(d["value"] is None and d["F"] == 13.0 for d in failed)
+
+
+def test_export_units_and_status(tmp_path):
+    path = _toy_results(tmp_path)
+    lines = runner.invoke(app, ["export", str(path), "--units"]).stdout.splitlines()
+    header, units = lines[0].split(","), lines[1].split(",")
+    assert units[header.index("value")] == "N/m" and units[header.index("wall_s")] == "s"
+    assert len(lines) == 2 + 6
+    data = json.loads(runner.invoke(app, ["export", str(path), "-f", "json", "--units"]).stdout)
+    assert data["units"]["F"] == "N/m" and len(data["rows"]) == 6
+    status = runner.invoke(app, ["status", str(path)])
+    assert status.exit_code == 0 and "toy: 6 points: 4 done, 2 failed" in status.stdout
+    assert "quality of the done points: 4 ok" in status.stdout
 
 
 def test_export_and_plot_errors_exit_2(tmp_path):

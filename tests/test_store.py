@@ -100,3 +100,113 @@ def test_readers_reject_foreign_files(tmp_path):
         store.read_table(tmp_path / "other.h5")
     with pytest.raises(store.StoreError, match="no such file"):
         store.read_table(tmp_path / "missing.h5")
+
+
+# --------------------------------------------------------------------------- every failure a message
+import os
+import subprocess
+import sys
+import time
+
+from typer.testing import CliRunner
+
+from rodsweep.cli import app
+
+runner = CliRunner()
+
+
+def _sweep(tmp_path, out, *extra, text=TOY):
+    cfg = tmp_path / "toy.yaml"
+    cfg.write_text(text)
+    return runner.invoke(app, ["run", str(cfg), "-o", str(out), "--backend", "sequential", "-q",
+                               *extra])
+
+
+def test_unusable_output_paths_exit_2_with_one_line(tmp_path):
+    (tmp_path / "adir").mkdir()
+    (tmp_path / "afile").write_text("x")
+    cases = {tmp_path / "adir": "is a directory", tmp_path / "afile" / "x.h5": "is not a directory",
+             "/proc/rodsweep-test.h5": "cannot write"}
+    for out, expected in cases.items():
+        result = _sweep(tmp_path, out)
+        assert result.exit_code == 2, (out, result.output)
+        assert "Traceback" not in result.output and expected in result.stderr, (out, result.stderr)
+        assert len(result.stderr.strip().splitlines()) == 1
+
+
+def test_a_file_of_another_study_or_configuration_needs_force(tmp_path):
+    out = tmp_path / "r.h5"
+    assert _sweep(tmp_path, out).exit_code == 3
+    assert _sweep(tmp_path, out).exit_code == 3                         # the same configuration
+    other = _sweep(tmp_path, out, text=TOY.replace("[1, 13]", "[1, 2]"))
+    assert other.exit_code == 2 and "another 'toy' configuration" in other.stderr
+    assert "--force" in other.stderr
+    assert _sweep(tmp_path, out, "--force", text=TOY.replace("[1, 13]", "[1, 2]")).exit_code == 0
+    foreign = tmp_path / "notes.h5"
+    foreign.write_text("my notes")
+    result = _sweep(tmp_path, foreign)
+    assert result.exit_code == 2 and "not a rodsweep results file" in result.stderr
+    assert foreign.read_text() == "my notes"
+
+
+def _running(tmp_path, out, sleep="0.4"):
+    cfg = tmp_path / "slow.yaml"
+    cfg.write_text("study: toy\nsweep: {F: [1, 2, 3, 4, 5, 6]}\n")
+    env = {**os.environ, "TOY_SLEEP": sleep}
+    proc = subprocess.Popen([sys.executable, "-m", "rodsweep", "run", str(cfg), "-o", str(out),
+                             "--backend", "sequential", "-q"], env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline:
+        if store.lock_path(out).exists() and out.exists():
+            try:
+                if "done" in set(store.read_table(out)[0]["status"]):
+                    return proc
+            except store.StoreError:
+                pass
+        time.sleep(0.05)
+    raise AssertionError("the sweep did not start")
+
+
+def test_live_reading_and_a_second_writer_while_a_sweep_runs(tmp_path):
+    xr = pytest.importorskip("xarray")
+    out = tmp_path / "live.h5"
+    proc = _running(tmp_path, out)
+    try:
+        table, _ = store.read_table(out)                      # a reader between two rows
+        assert "done" in set(table["status"]) and "pending" in set(table["status"])
+        status = runner.invoke(app, ["status", str(out)])
+        assert status.exit_code == 0 and "being written by a running sweep (pid" in status.stdout
+        assert "6 points:" in status.stdout
+        exported = runner.invoke(app, ["export", str(out)])
+        assert exported.exit_code == 0 and len(exported.stdout.splitlines()) == 7
+        with xr.open_dataset(out, group="toy", engine="h5netcdf") as ds:
+            assert ds.sizes == {"run": 6}
+        second = _sweep(tmp_path, out, text="study: toy\nsweep: {F: [1, 2, 3, 4, 5, 6]}\n")
+        assert second.exit_code == 2 and "a running sweep is writing this file (pid" in second.stderr
+    finally:
+        proc.wait(timeout=60)
+    assert proc.returncode == 0, proc.stderr.read()
+    assert list(store.read_table(out)[0]["status"]) == ["done"] * 6
+    assert not store.lock_path(out).exists()
+    status = runner.invoke(app, ["status", str(out)])
+    assert "no sweep is writing it" in status.stdout and "6 done" in status.stdout
+
+
+def test_a_reader_blocked_by_a_foreign_writer_is_told_why(tmp_path, monkeypatch):
+    out = tmp_path / "held.h5"
+    assert _sweep(tmp_path, out).exit_code == 3
+    holder = subprocess.Popen([sys.executable, "-c", "import sys, time, h5py; f = h5py.File(sys.argv[1], 'a');"
+                               " print('open', flush=True); time.sleep(30)", str(out)],
+                              stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "open"
+        monkeypatch.setattr(store, "READ_WAIT_S", 0.3)
+        result = runner.invoke(app, ["export", str(out)])
+        assert result.exit_code == 2 and "Traceback" not in result.output
+        assert "locked: another program has it open for writing" in result.stderr
+        again = _sweep(tmp_path, out)
+        assert again.exit_code == 2 and "another program has the file open" in again.stderr
+    finally:
+        holder.kill()
+        holder.wait()

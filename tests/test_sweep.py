@@ -124,3 +124,78 @@ def test_resume_after_sigkill_equals_straight_run(tmp_path):
                               env={**os.environ}, capture_output=True, text=True)
     assert straight.returncode == 3, straight.stderr
     _assert_same(_table(tmp_path / "killed.h5"), _table(tmp_path / "straight.h5"))
+
+
+# --------------------------------------------------------------------------- honest outcomes
+def test_summary_counts_qualities_and_strict_exits_4(tmp_path):
+    cfg = tmp_path / "q.yaml"
+    cfg.write_text("study: toy\nsweep: {F: [1, 2, 7, 8, 8]}\n")
+    result = runner.invoke(app, ["run", str(cfg), "-o", str(tmp_path / "q.h5"), "-j", "1"])
+    assert result.exit_code == 0, result.output      # poor quality warns, it does not fail
+    assert "4/4 done, 0 failed; done points: 2 ok, 1 not-periodic, 1 not-steady" in result.stdout
+    assert "warning: 2 point(s) finished with poor numerical evidence" in result.stderr
+    assert "key results" in result.stderr and "not-periodic" in result.stderr   # the table
+    table, _ = store.read_table(tmp_path / "q.h5")
+    assert list(table["quality"]) == ["ok", "ok", "not-steady", "not-periodic"]
+    strict = runner.invoke(app, ["run", str(cfg), "-o", str(tmp_path / "q.h5"), "-j", "1",
+                                 "--strict", "-q"])
+    assert strict.exit_code == 4 and strict.stderr == ""
+
+
+def test_quality_derived_from_columns():
+    from rodsweep.config import parse_study as ps
+    model = ps("study: simulate\n").model
+    ok = {"energy_residual": 1e-6, "W_F_end": 1.0, "retried_steps": 0, "steps": 100,
+          "newton_iterations": 300}
+    assert sweep.quality_of("simulate", ok, model) == "ok"
+    assert sweep.quality_of("simulate", {**ok, "energy_residual": 1.02}, model) == "energy-residual"
+    assert sweep.quality_of("simulate", {**ok, "retried_steps": 1}, model) == "retried-steps"
+    assert sweep.quality_of("simulate", {**ok, "newton_iterations": 1100}, model) == "newton-near-cap"
+    assert sweep.quality_of("critical", {"onset": "undecided"}, model) == "undecided"
+    assert sweep.quality_of("frequency", {"quality": "not-steady"}, model) == "not-steady"
+
+
+def test_dry_run_prints_points_and_estimate_and_writes_nothing(tmp_path):
+    cfg = tmp_path / "d.yaml"
+    cfg.write_text("study: simulate\nsweep: {F: [1, 2, 3], bc: [FF, PF]}\nsolver: {t_end: 10}\n")
+    result = runner.invoke(app, ["simulate", str(cfg), "-o", str(tmp_path / "d.h5"), "--dry-run"])
+    assert result.exit_code == 0, result.output
+    lines = result.stdout.strip().splitlines()
+    assert lines[0].split() == ["#", "bc", "direction", "slack", "drag", "F"] and len(lines) == 8
+    assert "6 points, 1e+03 time steps per point" in lines[-1] and "estimate about" in lines[-1]
+    assert not (tmp_path / "d.h5").exists()
+
+
+def test_plain_progress_lines_when_stderr_is_not_a_terminal(tmp_path, monkeypatch):
+    monkeypatch.setenv("TOY_SLEEP", "0.15")
+    monkeypatch.setenv("RODSWEEP_PROGRESS_S", "0.1")
+    cfg = tmp_path / "p.yaml"
+    cfg.write_text("study: toy\nsweep: {F: [1, 2, 3, 4]}\n")
+    result = runner.invoke(app, ["run", str(cfg), "-o", str(tmp_path / "p.h5"), "--backend",
+                                 "sequential"])
+    assert result.exit_code == 0
+    lines = [x for x in result.stderr.splitlines() if "points finished" in x]
+    assert len(lines) >= 3 and "toy: 4/4 points finished, 0 failed" in lines[-1]
+    assert result.stderr.splitlines()[0].startswith("toy: 4 points")     # the plan comes first
+
+
+def test_missing_dask_and_unreachable_scheduler_exit_2_before_any_work(tmp_path, monkeypatch):
+    cfg = tmp_path / "toy.yaml"
+    cfg.write_text("study: toy\nsweep: {F: [1, 2]}\n")
+    out = tmp_path / "x.h5"
+    real = sweep.importlib.util.find_spec
+    monkeypatch.setattr(sweep.importlib.util, "find_spec",
+                        lambda name, *a: None if name == "distributed" else real(name, *a))
+    _toy_study.WARMED.clear()
+    result = runner.invoke(app, ["run", str(cfg), "-o", str(out), "--backend", "dask"])
+    assert result.exit_code == 2 and "pip install 'rodsweep[dask]'" in result.stderr
+    assert "Traceback" not in result.output and not _toy_study.WARMED and not out.exists()
+    monkeypatch.setattr(sweep.importlib.util, "find_spec", real)
+    pytest.importorskip("dask.distributed")
+    monkeypatch.setenv("RODSWEEP_CONNECT_TIMEOUT", "1")
+    t0 = time.monotonic()
+    result = runner.invoke(app, ["run", str(cfg), "-o", str(out), "--backend", "dask",
+                                 "--scheduler", "tcp://127.0.0.1:9"])
+    assert result.exit_code == 2, result.output
+    assert result.stderr.strip().splitlines()[-1].startswith("--scheduler tcp://127.0.0.1:9: cannot connect")
+    assert time.monotonic() - t0 < 10 and not out.exists() and not _toy_study.WARMED
