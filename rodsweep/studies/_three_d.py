@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from rodsweep.model import rod3d as R3
 from rodsweep.model.scene import Perturbation, Scene
 from rodsweep.model.solver import Solver
@@ -61,11 +63,24 @@ def _motion_row(m, scene: Scene) -> dict:
             "power_balance": (m.P_follower - m.P_drag) / m.P_follower if m.P_follower else float("nan")}
 
 
+def seeded(scene: Scene, u3) -> R3.State3D:
+    """A state at rest at ``u3`` whose out-of-plane velocity carries a seed of 1e-9 L/T with
+    the shape (s/L)^2. The kick acts along one fixed direction, so a straight cantilever (an
+    axisymmetric start) kicked along any direction would move in one plane exactly; the seed
+    makes every 3D run see the other directions, deterministically."""
+    st = R3.rest_state3d(u3)
+    N = R3.n_elements_of(u3)
+    nodes, _ = R3._idx(N)
+    s = np.arange(N + 1) / N
+    st.v[nodes + 2] = 1e-9 * scene.rod.L / scene.rod.time_scale * s**2
+    return st
+
+
 def frequency_3d(scene: Scene, study: StudyFile) -> dict:
     """A frequency row of ``model: 3d``."""
     solver = study.solver.build()
     u3, start = start_state3d(scene, solver.n_elements)
-    m = measure3d(scene, R3.rest_state3d(u3), solver=solver, t_end=study.solver.t_end,
+    m = measure3d(scene, seeded(scene, u3), solver=solver, t_end=study.solver.t_end,
                   t_max=study.solver.t_max, save_dt=study.output.save_dt)
     return {**_motion_row(m, scene), "start": start, "planar_stable": -1}
 
