@@ -7,6 +7,7 @@ import numpy as np
 
 from rodsweep.schema import StudyFile
 from rodsweep.solve.branches import state_at_force, static_branch
+from rodsweep.solve.planarity import oop_static
 from rodsweep.solve.stability import spectrum
 from rodsweep.solve.statics import BaseStateError, base_state, describe
 from rodsweep.studies._scene import scene_for
@@ -24,6 +25,10 @@ COLUMNS = (
     ("fold_F", "f8", "N/m", "first fold of the static branch below the point's F (NaN: none)"),
     ("growth_rate", "f8", "1/s", "largest real part of the linearized eigenvalues"),
     ("stability", "str", "", "stable | neutral (undamped, on the imaginary axis) | unstable"),
+    ("oop_growth", "f8", "1/s", "largest real part of the out-of-plane block (model: auto | 3d; "
+                                "the rigid turn about the chord removed)"),
+    ("oop_omega", "f8", "rad/s", "imaginary part of that eigenvalue"),
+    ("planar_stable", "i8", "1", "stable to out-of-plane perturbations: 1 yes, 0 no, -1 not checked"),
 )
 
 
@@ -48,6 +53,10 @@ def run_point(point: dict, study: StudyFile) -> dict:
     tol = 1e-7 / scene.rod.time_scale
     row["growth_rate"] = rate
     row["stability"] = "unstable" if rate > tol else "neutral" if rate > -tol else "stable"
+    row["planar_stable"] = -1
+    if study.model != "planar":
+        oop = oop_static(scene, u)
+        row.update(oop_growth=oop.growth, oop_omega=oop.omega, planar_stable=int(oop.stable))
     h = scene.rod.L / N
     row["_arrays"] = {"s": np.linspace(0, scene.rod.L, N + 1), "s_mid": (np.arange(N) + 0.5) * h,
                       **{k: d[k] for k in ("x", "y", "theta", "kappa", "tension", "shear")}}

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from rodsweep.model.rod3d import rest_state3d
 from rodsweep.model.state import rest_state
 from rodsweep.schema import StudyFile
 from rodsweep.solve.branches import state_at_force
@@ -15,6 +14,7 @@ from rodsweep.solve.integrate import integrate
 from rodsweep.solve.model3d import material_point, start_state3d
 from rodsweep.solve.statics import base_state
 from rodsweep.studies._scene import scene_for
+from rodsweep.studies._three_d import seeded
 
 COLUMNS = (
     ("t_end", "f8", "s", "time integrated"),
@@ -34,7 +34,7 @@ UNITS_3D = {"t": "s", "E_B": "J", "E_K": "J", "W_F": "J", "D": "J", "W_pert": "J
 def _run_3d(scene, study: StudyFile) -> dict:
     solver = study.solver.build()
     u3, start = start_state3d(scene, solver.n_elements)
-    tr = integrate(scene, rest_state3d(u3), solver=solver, t_end=study.solver.t_end,
+    tr = integrate(scene, seeded(scene, u3), solver=solver, t_end=study.solver.t_end,
                    save_dt=study.output.save_dt)
     if not tr.ok:
         raise RuntimeError(tr.message)
