@@ -435,45 +435,70 @@ def _sets(scene, u, **kw):
     return k[qm], cons, dyn
 
 
-def _reduced_eigs(Kd, Cd, Md, q, cons, dyn, neutral_q=None):
-    """Eigenvalues of (mu^2 M + mu C + K) restricted to ker G (G = K[cons, q]), as in
-    rodsweep.stability; ``neutral_q`` (len(q),) an exact null vector of K to deflate."""
+@dataclass(frozen=True)
+class Reduced:
+    """Linearization reduced to the constraint null space: dq = Z xi (Z (len(q), m), columns
+    orthonormal, over the position/quaternion slots ``q`` of the kernel vector) and
+    ``Mr xi'' + Cr xi' + Kr xi = 0`` (m x m). ``deflated``: the first column of Z is the
+    symmetry mode (rigid rotation about the chord), a cyclic coordinate (Kr[:, 0] = 0)."""
+
+    q: np.ndarray
+    Z: np.ndarray
+    Mr: np.ndarray
+    Cr: np.ndarray
+    Kr: np.ndarray
+    deflated: bool
+
+
+def _reduce(Kd, Cd, Md, q, cons, dyn, neutral_q=None) -> Reduced:
+    """Restrict (mu^2 M + mu C + K) to ker G (G = K[cons, q]) as rodsweep's planar stability
+    module does; ``neutral_q`` (len(q),): a candidate exact null mode, put first in Z if it lies
+    in ker G and the reduced K annihilates it (to 1e-9 relative)."""
     G = Kd[np.ix_(cons, q)]
     Z = sla.null_space(G)
-    neutral = np.zeros(0, complex)
     pos = {int(i): j for j, i in enumerate(q)}
     rows = [pos[int(i)] for i in dyn]
+    deflated = False
     if neutral_q is not None:
-        # deflate only if the mode lies in ker G and Z'KZ annihilates it (to rounding)
         xi = Z.T @ neutral_q
         in_ker = np.linalg.norm(Z @ xi - neutral_q) < 1e-9 * np.linalg.norm(neutral_q)
         kres = Z[rows].T @ Kd[np.ix_(dyn, q)] @ neutral_q
         kscale = np.abs(Kd[np.ix_(dyn, q)]).max() * np.linalg.norm(neutral_q)
         if in_ker and np.linalg.norm(kres) < 1e-9 * kscale:
             xi /= np.linalg.norm(xi)
-            W = sla.null_space(xi[None, :])
-            Z = Z @ np.column_stack([xi, W])
-        else:
-            neutral_q = None
+            Z = Z @ np.column_stack([xi, sla.null_space(xi[None, :])])
+            deflated = True
     Ze = Z[rows]
     Kr = Ze.T @ Kd[np.ix_(dyn, q)] @ Z
-    Cr = Ze.T @ Cd[np.ix_(dyn, q)] @ Z
-    Mr = Ze.T @ Md[np.ix_(dyn, q)] @ Z
-    m = Z.shape[1]
+    if deflated:
+        Kr[:, 0] = 0.0     # exact by the symmetry; rounding-level before
+    return Reduced(np.asarray(q), Z, Ze.T @ Md[np.ix_(dyn, q)] @ Z,
+                   Ze.T @ Cd[np.ix_(dyn, q)] @ Z, Kr, deflated)
+
+
+def _eigs(red: Reduced) -> Spectrum3D:
+    """Eigenvalues in first-order form; a deflated symmetry mode is removed exactly: its
+    amplitude's column of the first-order matrix is zero, and without damping of the mode its
+    velocity's column too."""
+    Mr, Cr, Kr = red.Mr, red.Cr, red.Kr
+    m = Mr.shape[0]
     A = np.block([[np.zeros((m, m)), np.eye(m)],
                   [-np.linalg.solve(Mr, Kr), -np.linalg.solve(Mr, Cr)]])
     keep = np.ones(2 * m, bool)
-    if neutral_q is not None:
-        # the rigid-mode amplitude is a cyclic coordinate: its column of A is zero exactly
+    neutral = np.zeros(0, complex)
+    if red.deflated:
         keep[0] = False
         neutral = np.array([0.0 + 0j])
-        cvel = A[:, m]
         scale = np.abs(A[m:, m:]).max() + 1e-300
-        if np.abs(cvel[keep]).max() <= 1e-10 * scale:   # undamped: the rigid velocity too
+        if np.abs(A[keep, m]).max() <= 1e-10 * scale:
             keep[m] = False
             neutral = np.array([0.0 + 0j, 0.0 + 0j])
     mu = np.linalg.eigvals(A[np.ix_(keep, keep)])
     return Spectrum3D(mu[np.argsort(-mu.real)], neutral)
+
+
+def _reduced_eigs(Kd, Cd, Md, q, cons, dyn, neutral_q=None):
+    return _eigs(_reduce(Kd, Cd, Md, q, cons, dyn, neutral_q))
 
 
 def spectrum3d(scene: Scene, u: np.ndarray, **kw) -> Spectrum3D:
@@ -520,13 +545,15 @@ def _blocks(scene, u, **kw):
     return ~odd, odd
 
 
-def planar_spectra3d(scene: Scene, u: np.ndarray, *, coupling_tol: float = 1e-9, **kw):
-    """(in-plane, out-of-plane) spectra about a planar static state ``u`` (z = 0, rotations about
-    e_z): the reflection z -> -z makes the linearization block diagonal (checked: the coupling
-    blocks must vanish to ``coupling_tol`` relative). In-plane = x, y, rotation about e_z (the
-    planar model's spectrum); out-of-plane = z, rotations about x and y including twist. For a
-    round rod held at both ends on the chord (FF, PF with a spherical pin) the rigid rotation
-    about the chord is an exact zero mode: it is deflated and returned in ``neutral``."""
+def planar_blocks3d(scene: Scene, u: np.ndarray, *, coupling_tol: float = 1e-9,
+                    **kw) -> tuple[Reduced, Reduced]:
+    """(in-plane, out-of-plane) reduced linearizations about a planar static state ``u``
+    (z = 0, rotations about e_z). The reflection z -> -z makes the linearization block diagonal
+    (checked: the coupling blocks must vanish to ``coupling_tol`` relative). In-plane = x, y,
+    p0, p3 (rotation about e_z; the planar model's spectrum); out-of-plane = z, p1, p2 (rotations
+    about x and y, incl. twist). For a round rod held at both ends on the chord (FF, PF with a
+    spherical pin) the rigid rotation about the chord is an exact zero mode of the out-of-plane
+    block: it becomes the first, deflated coordinate (``Reduced.deflated``)."""
     r = positions(u)
     qs = quaternions(u)
     if np.abs(r[:, 2]).max() > 1e-12 * scene.rod.L or np.abs(qs[:, 1:3]).max() > 1e-12:
@@ -548,5 +575,13 @@ def planar_spectra3d(scene: Scene, u: np.ndarray, *, coupling_tol: float = 1e-9,
             size = np.abs(vq).max()
             if size > 1e-9 * scene.rod.L and np.abs(vq[~odd]).max() < 1e-12 * size:
                 neutral_q = vq[qb]
-        out.append(_reduced_eigs(Kf, Cf, Mf, qb, cb, db, neutral_q))
+        out.append(_reduce(Kf, Cf, Mf, qb, cb, db, neutral_q))
     return out[0], out[1]
+
+
+def planar_spectra3d(scene: Scene, u: np.ndarray, *, coupling_tol: float = 1e-9, **kw):
+    """(in-plane, out-of-plane) spectra (:class:`Spectrum3D`) about a planar static state: the
+    eigenvalues of :func:`planar_blocks3d`'s blocks; the chord-rotation zero mode of a round
+    rod held on the chord is removed exactly and listed in ``neutral``."""
+    ip, op = planar_blocks3d(scene, u, coupling_tol=coupling_tol, **kw)
+    return _eigs(ip), _eigs(op)
