@@ -54,8 +54,9 @@ LINEAR_POINT_S, LINEAR_EXPONENT = 1.6, 1.0
 BASESTATE_POINT_S, BASESTATE_EXPONENT = 0.4, 1.5
 #: seconds of the static part of a dynamic point (base state, continuation) at N = 50
 STATIC_POINT_S = 0.2
-#: seconds a parallel worker needs before its first point (imports, loading numba's cache)
-WORKER_START_S = 2.0
+#: seconds a parallel worker needs before its first point (imports, loading numba's cache;
+#: measured 5-15 s per loky worker on the shared 2-core machine at load average 11)
+WORKER_START_S = 5.0
 #: first-run numba compilation of the kernels (measured 27-34 s on the 2-core machine)
 COMPILE_S = 30
 

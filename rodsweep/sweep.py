@@ -273,16 +273,20 @@ def shutdown_workers() -> None:
 
 
 def kernels_cold() -> bool:
-    """Whether numba's cache holds no compiled rod kernel yet (the first run compiles)."""
+    """Whether numba's cache holds no compiled rod kernel yet (the first run compiles): looks
+    for rod2d's index files next to the source, in ``NUMBA_CACHE_DIR`` (numba >= 0.60 names the
+    folder ``kernels_<hash of the path>``) and in the user-wide cache, newer than the source."""
     src = Path(rodsweep.__file__).resolve().parent / "model" / "kernels" / "rod2d.py"
-    dirs = [src.parent / "__pycache__"]
-    if os.environ.get("NUMBA_CACHE_DIR"):
-        dirs.insert(0, Path(os.environ["NUMBA_CACHE_DIR"]) / src.parent.relative_to(src.anchor))
-    dirs.append(Path.home() / ".cache" / "numba" / src.parent.relative_to(src.anchor))
+    pattern = "rod2d.assemble-*.nbi"
+    custom = os.environ.get("NUMBA_CACHE_DIR")   # when set, numba looks nowhere else
+    found = [] if custom else list((src.parent / "__pycache__").glob(pattern))
+    for root in [custom] if custom else [str(Path.home() / ".cache" / "numba")]:
+        base = Path(root)
+        found += list(base.glob(f"{src.parent.name}_*/{pattern}"))
+        found += list((base / src.parent.relative_to(src.anchor)).glob(pattern))
     try:
         mtime = src.stat().st_mtime
-        return not any(p.stat().st_mtime >= mtime for d in dirs if d.is_dir()
-                       for p in d.glob("rod2d.assemble-*.nbi"))
+        return not any(p.stat().st_mtime >= mtime for p in found)
     except OSError:
         return True
 
