@@ -165,12 +165,15 @@ def darboux(u: np.ndarray, h: float) -> np.ndarray:
 
 
 def twist(u: np.ndarray, h: float) -> np.ndarray:
-    """Accumulated twist angle along s at the nodes (..., N+1): int_0^s kappa_3 ds, rad (the
-    interior-node twist densities integrated by the midpoint rule; 0 at s = 0)."""
+    """Twist angle along s at the nodes (..., N+1), rad: the frame of segment j is turned about
+    the tangent by tw_j = sum_{k<j} h kappa_3(k+1/2) relative to segment 0 (the discrete
+    integral of the twist density); node values are the means of the adjacent segments' (the
+    end nodes take their segment's)."""
     k3 = darboux(u, h)[..., 0]
     z = np.zeros(k3.shape[:-1] + (1,))
-    tw = np.concatenate([z, np.cumsum(h * k3, axis=-1)], axis=-1)
-    return np.concatenate([tw, tw[..., -1:]], axis=-1)
+    seg = np.concatenate([z, np.cumsum(h * k3, axis=-1)], axis=-1)
+    return np.concatenate([seg[..., :1], 0.5 * (seg[..., :-1] + seg[..., 1:]), seg[..., -1:]],
+                          axis=-1)
 
 
 def pack3d(r: np.ndarray, q: np.ndarray, n=None) -> np.ndarray:
