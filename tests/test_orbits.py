@@ -45,6 +45,20 @@ def _distance(sc, a, b):
     return float(max(np.abs((a.u - b.u) * w)[q].max(), np.abs((a.v - b.v) * w)[q].max()))
 
 
+def _transverse_distance(sc, orb, st):
+    """Scaled distance of ``st`` from the orbit's section state with the component along the
+    flow removed (a perturbation shifts the phase; that component is neutral, multiplier 1):
+    configuration / L and velocity x (T/2pi) / L over the free slots."""
+    om = O.make_map(sc, Solver(n_elements=orb.state.n_elements, dt=orb.T / orb.n_steps),
+                    orb.n_steps)
+    ev = O.evaluate(om, orb.state, orb.T, orb.F)
+    sc_ = O._scales(om, orb.T)[:2 * om.m]
+    f = O.flow_direction(om, ev)[:2 * om.m] * sc_
+    f /= np.linalg.norm(f)
+    d = (O.pack(om, st) - O.pack(om, orb.state))[:2 * om.m] * sc_
+    return float(np.linalg.norm(d - (d @ f) * f))
+
+
 def test_tangent_map_matches_central_differences():
     sc = paper_scene("PF", slack=0.3, F=9.5, drag="morrison", perturbation=KICK)
     solver = Solver(n_elements=8, dt=0.02)
@@ -74,7 +88,7 @@ def test_shooting_period_is_the_integrations_fft_period(ff16):
     fe = obs.frequency_fft(t[late], y[late])
     assert fe.quality == "periodic"
     assert abs(1.0 / fe.freq_hz / orb.T - 1) < 1e-4
-    assert abs(0.5 * np.ptp(y[late]) / orb.amplitude - 1) < 1e-4
+    assert abs(0.5 * np.ptp(y[late]) / orb.amplitude - 1) < 1e-3   # both sampled at steps
 
 
 def test_orbit_returns_after_one_period_of_plain_integration(ff16):
@@ -93,9 +107,11 @@ def test_stable_orbit_attracts_a_perturbation(ff16):
     st.v[5 * 12 + 1] += 1e-3     # a transverse velocity kick at s = 0.75 L
     dt = orb.T / orb.n_steps
     sc0 = sc.with_(perturbation=Perturbation(0.0, 0.5))
-    d0 = _distance(sc, st, orb.state)
-    tr = integrate(sc0, st, solver=Solver(n_elements=16, dt=dt), t_end=3 * orb.T, init=False)
-    assert _distance(sc, tr.final, orb.state) < 1e-2 * d0
+    s16 = Solver(n_elements=16, dt=dt)
+    d0 = _transverse_distance(sc, orb, st)
+    tr = integrate(sc0, st, solver=s16, t_end=3 * orb.T, init=False)   # 3 n steps
+    d3 = _transverse_distance(sc, orb, tr.final)
+    assert d0 > 1e-6 and d3 < 0.05 * d0   # floor: the flow direction is O(dt^2) accurate
 
 
 def test_trivial_multiplier_is_one_with_smooth_drag():
@@ -123,29 +139,26 @@ def test_trivial_multiplier_error_shrinks_with_dt_under_morrison_drag():
     assert errs[1] < 2e-3
 
 
-def test_branch_continues_down_to_where_flapping_stops(ff16):
-    """F_off of the continuation is where time integration stops flapping: just above it the
-    integration from the branch's last orbit keeps flapping, 3 % below it the rod comes to rest."""
-    sc, solver, orb = ff16
-    br = O.continue_branch(sc, orb, solver=solver, F_min=5.0, F_max=13.0, ds=0.1,
-                           max_points=12)
-    F = br.column("F")
-    assert br.end_up == "F_max"
-    stable = np.array([o.stable for o in br.orbits])
-    k = int(np.argmin(np.where(stable, F, np.inf)))
-    F_off = F[k]
-    low = br.orbits[k]
+def test_branch_ends_where_time_integration_stops_flapping():
+    """Going down, the stable branch ends at a homoclinic orbit (the period grows without
+    bound, all nontrivial multipliers stay small): started from the branch's last orbit, time
+    integration keeps flapping at its F and comes to rest 3 % below the fitted end F_h."""
+    sc, solver, orb = _orbit("FF", 12.5, N=12, dt=0.02, t_settle=40.0)
+    br = O.continue_branch(sc, orb, solver=solver, F_min=5.0, F_max=12.6, ds=0.2,
+                           max_points=30, T_max=1.6 * orb.T)
+    assert br.end_down == "homoclinic"
+    assert all(o.stable for o in br.orbits)
+    (hom,) = [e for e in br.events if e.kind == "homoclinic"]
+    low = br.orbits[0]
+    assert hom.F <= low.F
     sc0 = sc.with_(perturbation=Perturbation(0.0, 0.5))
-    s16 = Solver(n_elements=16, dt=0.02)
     amp = {}
-    for f in (F_off, 0.97 * F_off):
-        tr = integrate(sc0.with_(F=f), low.state, solver=s16, t_end=80.0, save_dt=0.1,
+    for f in (low.F, 0.97 * hom.F):
+        tr = integrate(sc0.with_(F=f), low.state, solver=solver, t_end=60.0, save_dt=0.1,
                        s_points=(0.75,), init=False)
-        y = tr.points[:, 0, 1]
-        amp[f] = 0.5 * np.ptp(y[tr.t >= 60.0])
-    assert amp[F_off] > 0.5 * low.amplitude
-    assert amp[0.97 * F_off] < 1e-2 * low.amplitude
-    assert all(math.isfinite(o.T) for o in br.orbits)
+        amp[f] = 0.5 * np.ptp(tr.points[tr.t >= 45.0, 0, 1])
+    assert amp[low.F] > 0.9 * low.amplitude
+    assert amp[0.97 * hom.F] < 1e-2 * low.amplitude
 
 
 @pytest.mark.slow

@@ -5,5 +5,5 @@ study: cycles
 description: "FF / PF slack 0.3 [M]: periodic-orbit branches, Floquet stability, F_off"
 sweep: {bc: [FF, PF], direction: towards-fixed, slack: 0.3, drag: morrison}
 solver: {n_elements: 50, dt: 0.01}
-continuation: {max_points: 40, ds: 0.05, t_settle: 60.0, F_max: 40.0}
+continuation: {max_points: 40, ds: 0.1, t_settle: 60.0, F_max: 14.0, T_max_factor: 2.5}
 output: {path: cycles-ff-pf.h5}

@@ -450,9 +450,13 @@ class CycleBranch:
 
 def _metric(omap: OrbitMap, T0: float, F0: float) -> np.ndarray:
     """Weights w of the arclength metric on X = (z, T, F): scaled z (positions / L etc., RMS over
-    components), T / T0, F / F0."""
-    nz = 4 * omap.m
-    return np.concatenate([_scales(omap, T0) / math.sqrt(nz), [1.0 / T0, 1.0 / F0]])
+    components of the configuration and velocity), T / T0, F / F0. The pseudo-acceleration a and
+    the acceleration get weight 0: they are slaved to (u, v) up to O(dt) terms that jump when the
+    period is re-discretized."""
+    m = omap.m
+    w = _scales(omap, T0) / math.sqrt(2 * m)
+    w[2 * m:] = 0.0
+    return np.concatenate([w, [1.0 / T0, 1.0 / F0]])
 
 
 def _X(omap, orb):
@@ -489,9 +493,11 @@ def _one_way(scene, solver, first: Orbit, second: Orbit, *, F_min, F_max, ds, ma
     w = _metric(omap, first.T, first.F)
     out = [second]
     events = []
-    ds_now, ds_max, ds_min = ds, 8 * ds, ds / 64
+    ds_now, ds_max, ds_min = ds, 16 * ds, ds / 64
     prev, cur = first, second
     end = "max-points"
+    tau = None
+    remeshed = False
     while len(out) < max_points:
         if not (F_min <= cur.F <= F_max):
             end = "F_min" if cur.F < F_min else "F_max"
@@ -513,12 +519,16 @@ def _one_way(scene, solver, first: Orbit, second: Orbit, *, F_min, F_max, ds, ma
                 break
             cur = re
             out[-1] = cur
+            remeshed = True
             log(f"  re-discretized: n = {n_want} steps per period")
         Xp, Xc = _X(omap, prev), _X(omap, cur)
-        sec = w * (Xc - Xp)
-        tau = sec / np.linalg.norm(sec)
+        if not remeshed or tau is None:
+            # after a re-discretization the old point lies on the old discrete branch: keep
+            # the previous secant
+            dirv = (Xc - Xp) / np.linalg.norm(w * (Xc - Xp))
+            tau = w * dirv
         while True:
-            X_guess = Xc + ds_now * tau / w
+            X_guess = Xc + ds_now * dirv
             nxt = _corrector(omap, X_guess, tau, w, cur.state, tol=tol, k_mu=k_mu)
             if nxt.ok:
                 break
@@ -530,8 +540,8 @@ def _one_way(scene, solver, first: Orbit, second: Orbit, *, F_min, F_max, ds, ma
             break
         log(f"  F = {nxt.F:.6g} N/m, T = {nxt.T:.6g} s, amplitude = {nxt.amplitude:.4g} m, "
             f"|mu|max = {nxt.mu_max:.4g}, unstable = {nxt.n_unstable}, its = {nxt.iterations}")
-        # fold of cycles: F turns back
-        if (nxt.F - cur.F) * (cur.F - prev.F) < 0:
+        # fold of cycles: F turns back (not across a re-discretization)
+        if (nxt.F - cur.F) * (cur.F - prev.F) < 0 and not remeshed:
             ev = _locate_fold(omap, prev, cur, nxt, w, tol=tol, k_mu=k_mu)
             if ev is not None:
                 ev.index = len(out)
@@ -544,7 +554,9 @@ def _one_way(scene, solver, first: Orbit, second: Orbit, *, F_min, F_max, ds, ma
                 events.append(ev)
         prev, cur = cur, nxt
         out.append(cur)
-        ds_now = min(ds_now * 1.5, ds_max) if nxt.iterations <= 4 else ds_now
+        remeshed = False
+        ds_now = (min(ds_now * 1.5, ds_max) if nxt.iterations <= 5 else
+                  max(ds_now * 0.7, ds_min) if nxt.iterations >= 9 else ds_now)
     if end == "hopf" and len(out) >= 3:
         F3 = np.array([o.F for o in out[-3:]])
         a3 = np.array([o.amplitude for o in out[-3:]]) ** 2
