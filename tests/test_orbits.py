@@ -3,8 +3,6 @@ against finite differences, the orbit against plain time integration (an indepen
 FFT period, amplitude, return after one period, attraction / repulsion), the trivial Floquet
 multiplier, and F_off against the downward sweep of time integrations."""
 
-import math
-
 import numpy as np
 import pytest
 

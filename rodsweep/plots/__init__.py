@@ -11,9 +11,11 @@ import numpy as np
 from rodsweep import store
 from rodsweep.plots.common import (FORMATS, NothingToPlot, arrays_by_run, done, read_named_runs,
                                    s_points, save_figures)
+from rodsweep.plots.bifurcation import bifurcation_figure
 from rodsweep.plots.paper import (_oscillates, _paper_ok, critical_energy_figure,
                                   energy_exchange_figure, paper_frequency_figure,
                                   period_shapes_figure, static_shapes_figure)
+from rodsweep.plots.three_d import simulate3d_figure
 from rodsweep.plots.studies import (basestate_figure, critical_figure, frequency_figure,
                                     simulate_figure)
 
@@ -55,10 +57,15 @@ def plot_results(path: str | Path, outdir: str | Path, fmt: str = "png", dpi: in
             if "F" in table and len(set(np.asarray(table["F"], float)[ok])) > 1 \
                     and len(set(table["bc"][ok])) == 1:
                 figures.append(("static-shapes-vs-F", static_shapes_figure(table, arrays)))
+        elif study == "cycles" and done(table).any():
+            figures.append(("cycles-bifurcation",
+                            bifurcation_figure(table, arrays_by_run(path, study, table))))
         elif study == "simulate":
             points = s_points(path)
             _, runs = read_named_runs(path, study)
             for label, slug, traj in runs:
+                if "z" in traj and "twist" in traj:   # a 3D run (model: 3d)
+                    figures.append((f"simulate3d-{slug}", simulate3d_figure(traj, label)))
                 figures.append((f"simulate-{slug}", simulate_figure(traj, label, points=points)))
             moving = [r for r in runs if _oscillates(r[2])]
             if moving and all(k in moving[0][2] for k in ("x", "y")):

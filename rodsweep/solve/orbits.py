@@ -51,7 +51,7 @@ from rodsweep.model.kernels import rod2d as K
 from rodsweep.model.scene import Perturbation, Scene
 from rodsweep.model.solver import Solver
 from rodsweep.model.state import State, kernel_arrays
-from rodsweep.solve.integrate import consistent, integrate
+from rodsweep.solve.integrate import integrate
 
 SIGNAL_S = 0.75
 #: a multiplier counts as outside the unit circle when |mu| > 1 + this
@@ -320,7 +320,7 @@ def newton(omap: OrbitMap, start: State, T: float, F: float, *, tol: float = 1e-
                 d = jvp(omap, ev, x[:nz], x[nz])
                 return np.concatenate([d - x[:nz], [g @ x[:nz]]])
         else:
-            def mv(x, ev=ev):
+            def mv(x, ev=ev, w=w, tau=tau):
                 d = jvp(omap, ev, x[:nz], x[nz], x[nz + 1])
                 return np.concatenate([d - x[:nz], [g @ x[:nz], float(np.dot(w * x, tau))]])
         dx, info, cnt = _gmres(mv, b, len(b), gmres_tol)
