@@ -47,6 +47,7 @@ BCName = Literal[tuple(BC_ALIASES)]
 DirectionName = Literal[tuple(DIRECTION_ALIASES)]
 DragName = Literal[DRAG_NAMES]
 MethodName = Literal[METHOD_NAMES]
+StartName = Literal["rest", "static"]
 
 
 class _Model(BaseModel):
@@ -135,6 +136,11 @@ class ForceModel(_Model):
     rtol: Annotated[Num, Field(gt=0, lt=0.5)] = 0.005
     F_max: Pos = 100.0
     downward: StrictBool = False
+    #: bisection protocol(s): rest (F switched on at the F = 0 base state) | static (start on the
+    #: continued branch); a list runs each, the first gives F_cr (rodsweep.solve.critical)
+    start: Union[StartName, Annotated[list[StartName], Field(min_length=1, max_length=2)]] = "rest"
+    ramp: NonNeg = 0.0
+    seed: Literal["none", "linear"] = "none"
 
     @field_validator("bracket")
     @classmethod

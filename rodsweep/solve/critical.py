@@ -28,6 +28,32 @@ of neutral modes that fool a single point largely cancel).
   *undecided* at ``t_max``.
 
 sigma_tol = 0.002 / T with T = sqrt(m L^4 / EI) (4e-4 1/s for Table 1).
+
+Two protocols (``force.start``, docs/accuracy.md):
+
+* ``static`` (:func:`bisect_threshold`): each run starts from the static state under F on the
+  continued branch (from the F = 0 shape beyond its fold); the onset kind comes from those start
+  labels (fold when the lowest flapping run had no static start). Kept for comparison: its
+  threshold is the end of the branch by construction.
+* ``rest`` (:func:`rest_threshold`, the paper's Fig. 4): every run starts from the F = 0 base
+  state at rest with the follower force switched on at t = 0 (or ramped linearly over ``ramp``
+  seconds, as a staircase of short integrations), plus the pulse. No continuation is called. A
+  suddenly loaded FF or PF rod is not in equilibrium: it rings about the static state under F
+  (for ever without drag). The classifier therefore measures the motion about its own *centre*
+  (the mean configuration over the last window), not about the start:
+
+  - a(t), d(t) as above but about the centre; amplitude = max |a - centre| / L (last window);
+  - small (< A_FLAP = 0.05 L): the growth test above on d about the centre (ringing of constant
+    or decaying envelope is *stable*; oscillatory growth is *flapping*, motion ``growth``,
+    frequency from the de-trended signal: Hopf-like);
+  - large: the sustained-motion test above (motion ``departure``: the rod reached
+    large-amplitude motion without a resolved small-amplitude growth: a jump);
+  - a stable run whose centre lies more than A_SNAP = 0.1 L (RMS over the nodes) from the start
+    has *snapped* to another static state (motion ``snap``); else ``rest``/``ringing``.
+
+  Onset kind of the threshold = motion of the lowest flapping run: ``hopf`` (growth) or
+  ``jump`` (departure or blow-up); ``snap`` when nothing flaps up to F_max but the rod left its
+  base state; ``none`` otherwise.
 """
 
 from __future__ import annotations
@@ -41,12 +67,19 @@ from rodsweep import observables as obs
 from rodsweep.model.scene import Perturbation, Scene
 from rodsweep.model.solver import Solver
 from rodsweep.model.state import rest_state
+from scipy.optimize import brentq
+
 from rodsweep.solve.branches import state_at_force, static_branch
 from rodsweep.solve.integrate import integrate
+from rodsweep.solve.stability import spectrum
 
 A_BIG = 0.02
+A_FLAP = 0.05
+A_SNAP = 0.1
 GROWTH_FACTOR = 4.0
 SIGNAL_S = 0.75
+#: length of one stair of a force ramp, s (the ramp is a staircase of constant-F integrations)
+RAMP_STAIR = 0.25
 
 @dataclass
 class RunEvidence:
@@ -60,12 +93,19 @@ class RunEvidence:
     start: str = "base-under-F"
     omega: float = float("nan")  # rad/s of the oscillation, when measurable
     final: object = field(default=None, repr=False)
+    motion: str = ""             # rest protocol: rest | ringing | snap | growth | departure | blow-up
+    offset: float = float("nan")  # RMS distance of the motion's centre from the start / L
 
     def as_dict(self) -> dict:
-        return {"F": round(self.F, 9), "verdict": self.verdict,
-                "rate": None if math.isnan(self.growth_rate) else round(self.growth_rate, 9),
-                "amp": None if math.isnan(self.late_amplitude) else float(f"{self.late_amplitude:.4g}"),
-                "t": round(self.t_integrated, 6), "start": self.start}
+        d = {"F": round(self.F, 9), "verdict": self.verdict,
+             "rate": None if math.isnan(self.growth_rate) else round(self.growth_rate, 9),
+             "amp": None if math.isnan(self.late_amplitude) else float(f"{self.late_amplitude:.4g}"),
+             "t": round(self.t_integrated, 6), "start": self.start}
+        if self.motion:
+            d["motion"] = self.motion
+            d["offset"] = None if math.isnan(self.offset) else float(f"{self.offset:.4g}")
+            d["omega"] = None if math.isnan(self.omega) else round(self.omega, 6)
+        return d
 
 
 def _point_index(N: int) -> int:
@@ -73,9 +113,12 @@ def _point_index(N: int) -> int:
 
 
 def classify(scene: Scene, u_start: np.ndarray, *, solver: Solver, t_end: float, t_max: float,
-             save_dt: float, start: str = "base-under-F", state=None) -> RunEvidence:
+             save_dt: float, start: str = "base-under-F", state=None, centre: bool = False,
+             ramp: float = 0.0) -> RunEvidence:
     """Integrate and classify one run at ``scene.F`` (see the module docstring).
-    ``state`` continues an earlier run (the downward sweep) instead of starting at rest."""
+    ``state`` continues an earlier run (the downward sweep) instead of starting at rest.
+    ``centre``: measure the motion about its own centre (rest protocol) instead of the start;
+    ``ramp``: raise F linearly from 0 over this many seconds (staircase of RAMP_STAIR stairs)."""
     T = scene.rod.time_scale
     L = scene.rod.L
     sig_tol = 0.002 / T
@@ -85,37 +128,68 @@ def classify(scene: Scene, u_start: np.ndarray, *, solver: Solver, t_end: float,
     st = state if state is not None else rest_state(u_start)
     y_ref = st.u[5 * j + 1]
     x0, y0 = st.u[0:5 * N:5], st.u[1:5 * N:5]
-    ts, ys, vs, ds = [], [], [], []
+    ts, ys, vs, xs, yn = [], [], [], [], []
     t_goal = st.t + t_end
+    t_quiet = scene.perturbation.duration + (ramp if centre else 0.0)
     first = True
-    while True:
-        tr = integrate(scene, st, solver=solver, t_end=t_goal, save_dt=save_dt, s_points=(SIGNAL_S,))
+
+    def take(tr):
         sl = slice(0 if first else 1, None)
         ts.append(tr.t[sl])
         ys.append(tr.y[sl, j] - y_ref)
         vs.append(np.sqrt(np.maximum(2 * tr.E_K[sl] / (scene.rod.m * L), 0.0)))
-        ds.append(np.sqrt(np.mean((tr.x[sl, :N] - x0) ** 2 + (tr.y[sl, :N] - y0) ** 2, axis=1)))
+        xs.append(tr.x[sl, :N])
+        yn.append(tr.y[sl, :N])
+
+    if ramp > 0 and state is None:
+        n_st = max(1, int(math.ceil(ramp / RAMP_STAIR)))
+        for k in range(n_st):
+            sc_k = scene.with_(F=scene.F * (k + 0.5) / n_st)
+            tr = integrate(sc_k, st, solver=solver, t_end=st.t + ramp / n_st, save_dt=save_dt,
+                           s_points=(SIGNAL_S,), init=first)
+            take(tr)
+            first = False
+            st = tr.final
+            if not tr.ok:
+                break
+        t_goal = max(t_goal, st.t + solver.dt)
+    while True:
+        if first or tr.ok:   # (a failed ramp goes straight to the verdict)
+            tr = integrate(scene, st, solver=solver, t_end=t_goal, save_dt=save_dt,
+                           s_points=(SIGNAL_S,), init=first)
+            take(tr)
         first = False
         st = tr.final
         t_run = st.t - (ts[0][0])
         t = np.concatenate(ts)
         a = np.concatenate(ys)
+        W = max(0.25 * (t[-1] - t[0]), 10.0)
+        late = t >= t[-1] - W
+        prev = (t >= t[-1] - 2 * W) & ~late
+        X, Y = np.concatenate(xs), np.concatenate(yn)
+        if centre:
+            # the motion about its own centre: the mean configuration over the last window
+            cx, cy = X[late].mean(axis=0), Y[late].mean(axis=0)
+            offset = float(np.sqrt(np.mean((cx - x0) ** 2 + (cy - y0) ** 2)) / L)
+            a = a - a[late].mean()
+        else:
+            cx, cy, offset = x0, y0, float("nan")
         if not tr.ok:
             # a motion that grew large and then broke the step is unbounded flapping (no drag)
             grown = len(a) > 0 and np.abs(a).max() / L > A_BIG
             return RunEvidence(scene.F, "flapping" if grown else "failed", t_integrated=t_run,
                                late_amplitude=float(np.abs(a).max() / L) if len(a) else np.nan,
                                start=start + (" (run ended: Newton failed)" if grown else ""),
-                               final=None if grown else st)
+                               final=None if grown else st,
+                               motion=("blow-up" if grown else "failed") if centre else "",
+                               offset=offset)
         v = np.concatenate(vs)
-        W = max(0.25 * (t[-1] - t[0]), 10.0)
-        late = t >= t[-1] - W
-        prev = (t >= t[-1] - 2 * W) & ~late
         amp = float(np.abs(a[late]).max() / L)
         ev = RunEvidence(scene.F, "undecided", late_amplitude=amp, t_integrated=t_run,
-                         start=start, final=st)
+                         start=start, final=st, offset=offset)
         at_max = t_run >= t_max - solver.dt
-        if amp > A_BIG or np.abs(a).max() / L > 5 * A_BIG:
+        big = A_FLAP if centre else A_BIG
+        if amp > big or np.abs(a).max() / L > 5 * big:
             v_late = float(v[late].max())
             v_prev = float(v[prev].max()) if prev.any() else np.inf
             half = t >= 0.5 * (t[0] + t[-1])
@@ -125,12 +199,13 @@ def classify(scene: Scene, u_start: np.ndarray, *, solver: Solver, t_end: float,
                 ev.verdict = "stable"
             elif prev.any() and v_late >= 0.5 * v_prev and not decaying:
                 ev.verdict = "flapping"
+                ev.motion = "departure" if centre else ""
                 ev.omega = _omega(t[late], a[late])
             elif at_max:
                 ev.verdict = "stable" if decaying else "undecided"
         else:
-            keep = t >= t[0] + scene.perturbation.duration + 1.0
-            d = np.concatenate(ds)
+            keep = t >= t[0] + t_quiet + 1.0
+            d = np.sqrt(np.mean((X - cx) ** 2 + (Y - cy) ** 2, axis=1))
             if keep.sum() > 20 and d[keep].max() > 0:
                 g = obs.growth_rate(t[keep], d[keep])
                 ev.growth_rate = g.rate
@@ -141,6 +216,7 @@ def classify(scene: Scene, u_start: np.ndarray, *, solver: Solver, t_end: float,
                 growing = g.rate - err > sig_tol
                 if growing and (factor >= GROWTH_FACTOR or (at_max and g.r2 > 0.9)):
                     ev.verdict = "flapping"
+                    ev.motion = "growth" if centre else ""
                     ev.omega = _omega(tk, a[keep] * np.exp(-g.rate * (tk - tk[-1])))
                 elif g.rate + err < sig_tol:
                     ev.verdict = "stable"
@@ -149,6 +225,9 @@ def classify(scene: Scene, u_start: np.ndarray, *, solver: Solver, t_end: float,
                     ev.verdict = "stable" if (g.rate < sig_tol or factor < 2.0) else "undecided"
             else:
                 ev.verdict = "stable"   # the perturbation left no trace at all
+        if centre and ev.verdict == "stable":
+            ev.motion = "snap" if offset > A_SNAP else (
+                "rest" if float(v[late].max()) < v_floor else "ringing")
         if ev.verdict != "undecided" or at_max:
             return ev
         t_goal = min(st.t + max(t_run, t_end), ts[0][0] + t_max)
@@ -161,7 +240,8 @@ def _omega(t, y) -> float:
 
 @dataclass
 class Threshold:
-    """Result of :func:`bisect_threshold` (forces in N/m)."""
+    """Result of :func:`bisect_threshold` / :func:`rest_threshold` (forces in N/m).
+    ``t_simulated``: seconds integrated over all runs."""
 
     F_cr: float
     F_lo: float
@@ -174,27 +254,14 @@ class Threshold:
     F_off: float = float("nan")
     F_off_lo: float = float("nan")
 
+    @property
+    def t_simulated(self) -> float:
+        return float(sum(r.t_integrated for r in self.runs))
 
-def bisect_threshold(scene: Scene, base_u: np.ndarray, *, solver: Solver, bracket: tuple,
-                     rtol: float, F_max: float, t_end: float, t_max: float, save_dt: float,
-                     downward: bool = False) -> Threshold:
-    """F_cr by bisection on F over classified time integrations, expanding ``bracket`` when it
-    does not straddle the threshold (down by halves to bracket[0]/64, up by doubling to F_max).
-    When the run at a midpoint is undecided, the point a quarter of the way up is tried
-    instead; a second undecided run stops the bisection with status "undecided" and the
-    bracket so far (every run, undecided ones included, is kept as evidence)."""
-    branch = static_branch(scene, base_u, F_max=F_max, stop_at_fold=True)
-    runs: list[RunEvidence] = []
 
-    def run(F):
-        u = state_at_force(scene, base_u, F, branch=branch)
-        sc = scene.with_(F=F)
-        ev = classify(sc, u if u is not None else base_u, solver=solver, t_end=t_end,
-                      t_max=t_max, save_dt=save_dt,
-                      start="base-under-F" if u is not None else "base-at-F0")
-        runs.append(ev)
-        return ev
-
+def _bisect(run, bracket, rtol, F_max):
+    """Bisection on F over classified runs ``run(F) -> RunEvidence`` (see bisect_threshold).
+    Returns (lo, hi, ev_lo, ev_hi, status, message); ev_hi None when nothing flapped."""
     lo, hi = float(bracket[0]), float(min(bracket[1], F_max))
     ev_lo, ev_hi = run(lo), None
     while ev_lo.verdict == "flapping" and lo > bracket[0] / 64:
@@ -202,8 +269,7 @@ def bisect_threshold(scene: Scene, base_u: np.ndarray, *, solver: Solver, bracke
         lo /= 2
         ev_lo = run(lo)
     if ev_lo.verdict == "flapping":
-        return Threshold(float("nan"), 0.0, lo, "undecided", float("nan"), F_max, runs,
-                         "flapping already at the smallest force tried")
+        return 0.0, lo, None, ev_lo, "undecided", "flapping already at the smallest force tried"
     if ev_hi is None:
         ev_hi = run(hi)
     while ev_hi.verdict == "stable" and hi < F_max:
@@ -211,7 +277,7 @@ def bisect_threshold(scene: Scene, base_u: np.ndarray, *, solver: Solver, bracke
         hi = min(2 * hi, F_max)
         ev_hi = run(hi)
     if ev_hi.verdict == "stable":
-        return Threshold(float("nan"), hi, float("nan"), "none", float("nan"), F_max, runs, "ok")
+        return hi, float("nan"), ev_hi, None, "ok", "none"
     status = "ok"
     if ev_hi.verdict != "flapping" or ev_lo.verdict != "stable":
         status = "undecided"
@@ -228,16 +294,82 @@ def bisect_threshold(scene: Scene, base_u: np.ndarray, *, solver: Solver, bracke
             lo, ev_lo = mid, ev
         else:
             status = "undecided"
+    return lo, hi, ev_lo, ev_hi, status, ""
+
+
+def bisect_threshold(scene: Scene, base_u: np.ndarray, *, solver: Solver, bracket: tuple,
+                     rtol: float, F_max: float, t_end: float, t_max: float, save_dt: float,
+                     downward: bool = False) -> Threshold:
+    """The ``static`` protocol: F_cr by bisection on F over classified time integrations, each
+    started from the static state under F on the continued branch (see the module docstring),
+    expanding ``bracket`` when it does not straddle the threshold (down by halves to
+    bracket[0]/64, up by doubling to F_max). When the run at a midpoint is undecided, the point
+    a quarter of the way up is tried instead; a second undecided run stops the bisection with
+    status "undecided" and the bracket so far (every run, undecided ones included, is kept as
+    evidence)."""
+    branch = static_branch(scene, base_u, F_max=F_max, stop_at_fold=True)
+    runs: list[RunEvidence] = []
+
+    def run(F):
+        u = state_at_force(scene, base_u, F, branch=branch)
+        sc = scene.with_(F=F)
+        ev = classify(sc, u if u is not None else base_u, solver=solver, t_end=t_end,
+                      t_max=t_max, save_dt=save_dt,
+                      start="base-under-F" if u is not None else "base-at-F0")
+        runs.append(ev)
+        return ev
+
+    lo, hi, ev_lo, ev_hi, status, msg = _bisect(run, bracket, rtol, F_max)
+    if msg:
+        return _no_threshold(lo, hi, F_max, runs, msg)
     kind = "undecided" if status != "ok" else (
         "fold" if ev_hi.start.startswith("base-at-F0") and ev_lo.start == "base-under-F"
         else "hopf")
+    return _finish(scene, lo, hi, ev_hi, kind, status, F_max, runs, downward,
+                   solver=solver, t_end=t_end, t_max=t_max, save_dt=save_dt)
+
+
+def rest_threshold(scene: Scene, base_u: np.ndarray, *, solver: Solver, bracket: tuple,
+                   rtol: float, F_max: float, t_end: float, t_max: float, save_dt: float,
+                   ramp: float, downward: bool) -> Threshold:
+    """The ``rest`` protocol (the paper's): the bisection of :func:`bisect_threshold`, every run
+    starting from the F = 0 base state ``base_u`` at rest with the follower force switched on at
+    t = 0 (``ramp`` = 0) or ramped over ``ramp`` s. Verdicts and the onset kind come from each
+    run's own motion (module docstring); no continuation is computed."""
+    runs: list[RunEvidence] = []
+
+    def run(F):
+        ev = classify(scene.with_(F=F), base_u, solver=solver, t_end=t_end, t_max=t_max,
+                      save_dt=save_dt, start="rest" if ramp == 0 else f"rest, ramp {ramp:g} s",
+                      centre=True, ramp=ramp)
+        runs.append(ev)
+        return ev
+
+    lo, hi, ev_lo, ev_hi, status, msg = _bisect(run, bracket, rtol, F_max)
+    if msg:
+        th = _no_threshold(lo, hi, F_max, runs, msg)
+        if msg == "none" and any(r.motion == "snap" for r in runs):
+            th.onset = "snap"
+        return th
+    kind = "undecided" if status != "ok" else (
+        "hopf" if ev_hi.motion == "growth" else "jump")
+    return _finish(scene, lo, hi, ev_hi, kind, status, F_max, runs, downward,
+                   solver=solver, t_end=t_end, t_max=t_max, save_dt=save_dt)
+
+
+def _no_threshold(lo, hi, F_max, runs, msg):
+    if msg == "none":
+        return Threshold(float("nan"), lo, float("nan"), "none", float("nan"), F_max, runs, "ok")
+    return Threshold(float("nan"), lo, hi, "undecided", float("nan"), F_max, runs, msg)
+
+
+def _finish(scene, lo, hi, ev_hi, kind, status, F_max, runs, downward, **integration):
     # an undecided bisection reports its bracket, not a number inside it
     F_cr = 0.5 * (lo + hi) if status == "ok" else float("nan")
     th = Threshold(F_cr, lo, hi, kind, ev_hi.omega if kind == "hopf" else float("nan"),
                    F_max, runs, status)
     if downward and ev_hi.verdict == "flapping" and ev_hi.final is not None:
-        th.F_off, th.F_off_lo = _downward(scene, ev_hi, solver=solver, t_end=t_end,
-                                          t_max=t_max, save_dt=save_dt, runs=runs)
+        th.F_off, th.F_off_lo = _downward(scene, ev_hi, runs=runs, **integration)
     return th
 
 
@@ -256,3 +388,76 @@ def _downward(scene, ev_hi, *, solver, t_end, t_max, save_dt, runs, factor=0.97,
             return last_flapping, F
         last_flapping, st = F, ev.final
     return last_flapping, float("nan")
+
+
+# --- resolution refinement of the linear onset (solver.refine: richardson, docs/accuracy.md) --
+
+def fold_force(scene: Scene, base_u: np.ndarray, *, F_max: float, n_scan: int = 30) -> float:
+    """F (N/m) of the first turning point of the static branch through the F = 0 state
+    ``base_u``, by the same continuation and fine passes (steps 30x, then 900x finer, quadratic
+    fit) as :func:`rodsweep.solve.stability.onset`, without spectra; NaN without a fold."""
+    ds = max(F_max / scene.rod.force_scale / n_scan, 0.05)
+    br = static_branch(scene, base_u, F_max=F_max, ds=ds, max_ds=ds, stop_at_fold=True)
+    if not br.folds:
+        return float("nan")
+    k0 = max(br.first_segment() - 1, 0)
+    F0, u0, fold = float(br.F[k0]), br.u[k0], br.folds[0]
+    for _pass in range(2):
+        ds /= 30
+        fine = static_branch(scene, u0, F0=F0, F_max=F_max * 10, ds=ds, max_ds=ds,
+                             stop_at_fold=True, max_points=400)
+        if not fine.folds:
+            break
+        fold = fine.folds[0]
+        j0 = max(fine.first_segment() - 1, 0)
+        F0, u0 = float(fine.F[j0]), fine.u[j0]
+    return float(fold)
+
+
+def crossing_force(scene: Scene, base_u: np.ndarray, *, F_guess: float,
+                   xtol: float = 1e-10) -> float:
+    """F (N/m) where the rightmost eigenvalue of the static state (continued from ``base_u``)
+    crosses the imaginary axis, searched by Brent's method in a bracket around ``F_guess``
+    (+-2 %, widened 2x up to 4 times);
+    NaN when no sign change is found."""
+    T = scene.rod.time_scale
+    cache = {}
+    branch = static_branch(scene, base_u, F_max=1.4 * F_guess, stop_at_fold=True)
+
+    def rate(F):
+        if F not in cache:
+            u = state_at_force(scene, base_u, F, branch=branch)
+            cache[F] = (spectrum(scene.with_(F=F), u).growth_rate() - 1e-7 / T
+                        if u is not None else 1.0)
+        return cache[F]
+
+    for k in range(5):
+        d = 0.02 * 2 ** k
+        a, b = F_guess * (1 - d), F_guess * (1 + d)
+        if rate(a) < 0 < rate(b):
+            return float(brentq(rate, a, b, xtol=xtol * F_guess, rtol=1e-14))
+    return float("nan")
+
+
+@dataclass(frozen=True)
+class Refined:
+    """Richardson extrapolation of a value computed at N/2, N and 2N segments (docs/accuracy.md).
+
+    ``value`` = F(2N) + (F(2N) - F(N)) / 3 (order 2: the scheme is second order in h);
+    ``order`` the order measured from the three levels, log2((F(N) - F(N/2)) / (F(2N) - F(N)));
+    ``err`` the estimated error of ``value``: |value - value'| / 15 with value' the same
+    extrapolation from (N/2, N) (the next term of the expansion is h^4: measured)."""
+
+    value: float
+    err: float
+    order: float
+    levels: tuple
+
+
+def richardson(F_half: float, F_N: float, F_2N: float) -> Refined:
+    """See :class:`Refined`."""
+    R = F_2N + (F_2N - F_N) / 3.0
+    R_coarse = F_N + (F_N - F_half) / 3.0
+    d1, d2 = F_N - F_half, F_2N - F_N
+    order = math.log2(d1 / d2) if d1 * d2 > 0 else float("nan")
+    return Refined(R, abs(R - R_coarse) / 15.0, order, (F_half, F_N, F_2N))

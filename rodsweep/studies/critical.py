@@ -1,16 +1,24 @@
 """The ``critical`` study: F_cr per end condition, slack, direction and drag, by linear
 stability of the static branch (:mod:`rodsweep.solve.stability`) or by bisection over classified
-time integrations (:mod:`rodsweep.solve.critical`)."""
+time integrations (:mod:`rodsweep.solve.critical`) under the protocol(s) of ``force.start``
+(``rest``: from the F = 0 base state, the paper's; ``static``: from the static state under F).
+With ``solver.refine: richardson`` every F_cr is also computed at 2N (linear: and N/2, to
+measure the order and the error) and extrapolated; ``F_cr_err`` and ``accuracy`` say how
+accurate each row is (docs/accuracy.md)."""
 
 from __future__ import annotations
 
 import json
+import math
+from dataclasses import replace
 
 from rodsweep.schema import StudyFile
-from rodsweep.solve.critical import bisect_threshold
+from rodsweep.solve.critical import (bisect_threshold, crossing_force, fold_force,
+                                     rest_threshold, richardson)
 from rodsweep.solve.stability import onset as linear_onset
 from rodsweep.solve.statics import base_state
 from rodsweep.studies._scene import scene_for
+from rodsweep.studies._three_d import CRITICAL_COLUMNS, critical_oop
 
 COLUMNS = (
     ("F_cr", "f8", "N/m", "critical follower force density"),
@@ -27,7 +35,20 @@ COLUMNS = (
     ("linear_drag", "i8", "1", "1 if the linearization contains drag"),
     ("E_B0", "f8", "J", "bending energy of the F = 0 base state"),
     ("evidence", "str", "", "JSON list of the runs: F, verdict, growth rate, amplitude, time"),
-)
+    ("protocol", "str", "", "linear | rest | static: how F_cr was found (bisection: force.start)"),
+    ("F_rest", "f8", "N/m", "bisection threshold from the F = 0 base state (NaN: not asked)"),
+    ("F_static", "f8", "N/m", "bisection threshold from the static state under F (NaN: not asked)"),
+    ("F_cr_err", "f8", "N/m", "estimated error of F_cr (refine: richardson; NaN: not refined)"),
+    ("F_cr_coarse", "f8", "N/m", "F_cr at N (refined rows; F_cr itself is extrapolated)"),
+    ("F_cr_fine", "f8", "N/m", "F_cr at 2N (refined rows)"),
+    ("order", "f8", "1", "convergence order measured from N/2, N, 2N (refined linear rows)"),
+    ("accuracy", "str", "", "how accurate F_cr is: bracket, refinement, known bias"),
+    ("t_simulated", "f8", "s", "simulated time over all runs of the point (bisection)"),
+) + CRITICAL_COLUMNS   # the out-of-plane onset (model: auto | 3d; studies._three_d)
+
+
+#: measured bias of unrefined linear F_cr at N = 50 (docs/accuracy.md, Richardson references)
+_BIAS_N50 = {"cantilever": "-0.2 %", "FF": "-0.5 to -0.8 %", "PF": "-0.3 to -0.5 %"}
 
 
 def run_point(point: dict, study: StudyFile) -> dict:
@@ -35,28 +56,102 @@ def run_point(point: dict, study: StudyFile) -> dict:
     scene = scene_for(point, study, F=0.0)
     solver = study.solver.build()
     force = study.force
+    refine = study.solver.refine == "richardson"
     eq = base_state(scene, solver.n_elements)
     Fs, T = scene.rod.force_scale, scene.rod.time_scale
     row = {"E_B0": eq.summary()["E_B"], "F_searched": force.F_max,
            "linear_drag": int(scene.drag == "stokes")}
     if point["method"] == "linear":
-        on = linear_onset(scene, eq.u, F_max=force.F_max)
+        on = linear_onset(scene, eq.u, F_max=force.F_max, rtol=1e-9 if refine else 1e-5)
         row.update(F_cr=on.F, F_cr_lo=on.F_lo, F_cr_hi=on.F_hi, onset=on.kind,
-                   omega_onset=on.omega, n_runs=on.evaluations, F_searched=on.F_searched)
+                   omega_onset=on.omega, n_runs=on.evaluations, F_searched=on.F_searched,
+                   protocol="linear")
+        if study.model != "planar":
+            row.update(critical_oop(scene, eq.u, study, on.F))
         row["evidence"] = ("linearization about rest has no drag term (Morrison drag is "
                            "quadratic in the velocity)" if scene.drag == "morrison" else
                            "linearization about rest includes drag" if scene.drag == "stokes"
                            else "no drag")
+        row.update(_refine_linear(scene, on, solver.n_elements, force.F_max) if refine else
+                   {"accuracy": f"bracket +-{on.F_hi / on.F - 1:.0e} rel; not refined: N = "
+                                f"{solver.n_elements} discretization bias, at N = 50 "
+                                f"{_BIAS_N50[point['bc']]} (docs/accuracy.md)"})
     else:
-        th = bisect_threshold(scene, eq.u, solver=solver, bracket=tuple(force.bracket),
-                              rtol=force.rtol, F_max=force.F_max, t_end=study.solver.t_end,
-                              t_max=study.solver.t_max, save_dt=study.output.save_dt,
-                              downward=force.downward)
-        row.update(F_cr=th.F_cr, F_cr_lo=th.F_lo, F_cr_hi=th.F_hi, onset=th.onset,
-                   omega_onset=th.omega, n_runs=len(th.runs), F_off=th.F_off, F_off_lo=th.F_off_lo,
-                   evidence=json.dumps([r.as_dict() for r in th.runs]))
-        if th.status != "ok":
-            row["_log"] = f"bisection: {th.status}"
+        row.update(_bisection_row(point, study, scene, eq, solver, refine))
     row["F_cr_norm"] = row["F_cr"] / Fs
     row["Omega_onset"] = row["omega_onset"] * T
+    return row
+
+
+def _refine_linear(scene, on, N, F_max) -> dict:
+    """Richardson over N/2, N, 2N of a linear onset (same locator at each level)."""
+    if on.kind not in ("fold", "hopf", "divergence"):
+        return {"accuracy": f"no onset to refine ({on.kind})"}
+
+    def at(n):
+        u = base_state(scene, n).u
+        return (fold_force(scene, u, F_max=F_max) if on.kind == "fold"
+                else crossing_force(scene, u, F_guess=on.F))
+
+    r = richardson(at(max(N // 2, 4)), on.F, at(2 * N))
+    return {"F_cr": r.value, "F_cr_err": r.err, "F_cr_coarse": on.F, "F_cr_fine": r.levels[2],
+            "F_cr_lo": r.value - r.err, "F_cr_hi": r.value + r.err, "order": r.order,
+            "accuracy": f"richardson N = {max(N // 2, 4)}/{N}/{2 * N}, measured order "
+                        f"{r.order:.2f}, err {r.err / r.value:.1e} rel"}
+
+
+def _bisection_row(point, study, scene, eq, solver, refine) -> dict:
+    force, sv = study.force, study.solver
+    starts = [force.start] if isinstance(force.start, str) else list(force.start)
+    bracket = tuple(force.bracket)
+    if force.seed == "linear":
+        # opt-in (docs/accuracy.md): the bracket from the linear onset; the rest threshold is
+        # then no longer an independent witness of it
+        on = linear_onset(scene, eq.u, F_max=force.F_max)
+        if math.isfinite(on.F):
+            bracket = (0.85 * on.F, 1.02 * on.F)
+    common = dict(rtol=force.rtol, F_max=force.F_max, t_end=sv.t_end, t_max=sv.t_max,
+                  save_dt=study.output.save_dt, downward=force.downward)
+
+    def threshold(start, sc, u, slv, br):
+        if start == "rest":
+            return rest_threshold(sc, u, solver=slv, bracket=br, ramp=force.ramp, **common)
+        return bisect_threshold(sc, u, solver=slv, bracket=br, **common)
+
+    found = {s: threshold(s, scene, eq.u, solver, bracket) for s in starts}
+    th = found[starts[0]]
+    runs = {s: [r.as_dict() for r in t.runs] for s, t in found.items()}
+    row = dict(F_cr=th.F_cr, F_cr_lo=th.F_lo, F_cr_hi=th.F_hi, onset=th.onset,
+               omega_onset=th.omega, F_off=th.F_off, F_off_lo=th.F_off_lo,
+               protocol=starts[0] + (f" (ramp {force.ramp:g} s)" if starts[0] == "rest" and
+                                     force.ramp > 0 else ""),
+               F_rest=found["rest"].F_cr if "rest" in found else math.nan,
+               F_static=found["static"].F_cr if "static" in found else math.nan,
+               n_runs=sum(len(t.runs) for t in found.values()),
+               t_simulated=sum(t.t_simulated for t in found.values()))
+    w = th.F_hi - th.F_lo
+    row["accuracy"] = (f"bracket +-{0.5 * w:.3g} N/m; not refined: N = {solver.n_elements} "
+                       f"discretization bias, at N = 50 {_BIAS_N50[point['bc']]} "
+                       "(docs/accuracy.md)")
+    if refine and th.status == "ok" and math.isfinite(th.F_cr):
+        # the same protocol at 2N, its bracket seeded from the N result (+-2 %, expanded by
+        # the bisection when it does not straddle)
+        n2 = 2 * solver.n_elements
+        slv2 = replace(solver, n_elements=n2)
+        th2 = threshold(starts[0], scene, base_state(scene, n2).u, slv2,
+                        (th.F_lo * 0.98, th.F_hi * 1.02))
+        runs[starts[0] + f" N={n2}"] = [r.as_dict() for r in th2.runs]
+        row["n_runs"] += len(th2.runs)
+        row["t_simulated"] += th2.t_simulated
+        if th2.status == "ok" and math.isfinite(th2.F_cr):
+            r = richardson(math.nan, th.F_cr, th2.F_cr)
+            w2 = th2.F_hi - th2.F_lo
+            err = 4 / 3 * 0.5 * w2 + 1 / 3 * 0.5 * w
+            row.update(F_cr=r.value, F_cr_err=err, F_cr_coarse=th.F_cr, F_cr_fine=th2.F_cr,
+                       F_cr_lo=r.value - err, F_cr_hi=r.value + err,
+                       accuracy=f"richardson N = {solver.n_elements}/{n2} (order 2, measured "
+                                "by the linear method); err = propagated bracket widths")
+    row["evidence"] = json.dumps(runs[starts[0]] if len(runs) == 1 else runs)
+    if th.status != "ok":
+        row["_log"] = f"bisection: {th.status}"
     return row
