@@ -133,8 +133,9 @@ def _window_err(t, y) -> float:
 ORDER_H = 2.0
 ORDER_DT = 2.0
 #: a-priori relative time error of the flapping frequency, C_DT (omega dt)^2: the largest
-#: coefficient measured on the work-precision grid at dt <= 0.02 (docs/accuracy.md)
-C_DT = 0.2
+#: coefficient measured on the work-precision grid at dt <= 0.02 (0.16 to 0.25 for FF, 0.08 for
+#: the cantilever; it grows to 0.43 at dt = 0.04, pre-asymptotic: docs/accuracy.md)
+C_DT = 0.25
 #: the dt / 2 run is skipped when the a-priori time error is below this fraction of the
 #: measured spatial error
 TIME_NEGLIGIBLE = 0.1
