@@ -327,13 +327,15 @@ def animate(results: ResultsArg,
                 "--max-frames", min=2, max=2000, help="Frames at most (the run is decimated evenly).")] = 200,
             trail: Annotated[Optional[float], typer.Option(
                 "--trail", min=0.0, help="Show the point paths over the last TRAIL seconds only. "
-                "[default: the whole run so far]", show_default=False)] = None):
+                "[default: the whole run so far]", show_default=False)] = None,
+            dpi: Annotated[int, typer.Option("--dpi", min=30, max=300, help="Resolution.")] = 80):
     """Animate one run of a simulate file: the rod over time with the paths of its tracked
     material points. Exits 3 when no run has a stored trajectory (all failed)."""
     from rodsweep.plots import NothingToPlot  # noqa: PLC0415 - matplotlib only when drawing
     from rodsweep.plots.animate import AnimationError, animate_run  # noqa: PLC0415
     try:
-        written = animate_run(results, out, point=point, fps=fps, max_frames=max_frames, trail=trail)
+        written = animate_run(results, out, point=point, fps=fps, max_frames=max_frames, trail=trail,
+                              dpi=dpi)
     except NothingToPlot as exc:
         typer.echo(str(exc), err=True)
         raise typer.Exit(3) from None
