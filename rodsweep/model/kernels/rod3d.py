@@ -613,10 +613,10 @@ def initial_acceleration(u, v, t, p, c, R, B, acc):
 
 
 @njit(cache=True)
-def _wquat(u, q, Jw, jbar, c4, W):
+def _wquat(u, q, Jw, jbar, c4, W, G):
     """Inverse mass of a unit quaternion's velocity, regularized along p:
-    W = (p p^T / jbar + G^T diag(1/J) G) / (4h) (the 4x4 map [p^T; G] is orthogonal)."""
-    G = np.empty((3, 4))
+    W = (p p^T / jbar + G^T diag(1/J) G) / (4h) (the 4x4 map [p^T; G] is orthogonal);
+    G (3x4) is scratch."""
     _gmat(u, q, G)
     for a in range(4):
         for b in range(4):
@@ -653,6 +653,8 @@ def project_velocity(u, v, p, c, B, rhs):
     Cq = np.empty((6, 4))
     rows = np.empty(6, dtype=np.int64)
     D = np.empty((3, 4))
+    Gs = np.empty((3, 4))
+    g = np.empty(4)
     for j in range(N):
         q = quat(j)
         i0, i1 = node(j), node(j + 1)
@@ -691,7 +693,7 @@ def project_velocity(u, v, p, c, B, rhs):
                         Cq[nr, b] = 1.0 if b == a + 1 else 0.0
                     rhs[k0 + a] = v[q + a + 1]
                     nr += 1
-        _wquat(u, q, Jw, jbar, c4, W)
+        _wquat(u, q, Jw, jbar, c4, W, Gs)
         for a in range(nr):
             for b in range(nr):
                 s = 0.0
@@ -720,7 +722,6 @@ def project_velocity(u, v, p, c, B, rhs):
             v[i1 + a] -= w1 * rhs[r0 + a]
         # p' -= W Cq^T y
         _dmat(u, q, D)
-        g = np.zeros(4)
         for b in range(4):
             s = u[q + b] * rhs[r0 + 3]
             for a in range(3):
@@ -732,7 +733,7 @@ def project_velocity(u, v, p, c, B, rhs):
                 k0 = 0 if e == 0 else ns - 2
                 g[1] += rhs[k0]
                 g[2] += rhs[k0 + 1]
-        _wquat(u, q, Jw, jbar, c4, W)
+        _wquat(u, q, Jw, jbar, c4, W, Gs)
         for a in range(4):
             s = 0.0
             for b in range(4):
