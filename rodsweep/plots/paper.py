@@ -267,7 +267,8 @@ def paper_frequency_figure(tables, fit_factor: float = 3.0):
         rel.plot(s["F"][per], s["f"][per] / s["F"][per] ** REFERENCE_SLOPE, m, color=c, ms=5, alpha=0.85)
         if other.any():
             any_open = True
-            ax.plot(s["F"][other], s["f"][other], m, mfc="none", color=c, ms=5)
+            h_open = ax.plot(s["F"][other], s["f"][other], m, mfc="none", color=c, ms=5)[0]
+            h = h if per.any() else h_open
             rel.plot(s["F"][other], s["f"][other] / s["F"][other] ** REFERENCE_SLOPE, m, mfc="none",
                      color=c, ms=5)
         if key in fits:
