@@ -188,6 +188,8 @@ def test_paper_frequency_figure_says_when_it_cannot_fit(tmp_path):
     check_figure(fig)
     assert sum("no fit" in lab for lab in _labels(fig)) == 2
     assert not any("fit b =" in lab for lab in _labels(fig))
+    assert fig.legends[0].get_title().get_text().startswith("no fits")
+    assert not [line for line in fig.axes[0].get_lines() if line.get_linestyle() == "--"]
 
 
 def test_critical_figure(tmp_path):

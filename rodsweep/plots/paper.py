@@ -299,9 +299,10 @@ def paper_frequency_figure(tables, fit_factor: float = 3.0):
     rel.set(xscale="log", xlabel="F (N/m)", ylabel="f / F^(5/6)", title="compensated by F^(5/6)")
     log_ticks(ax)
     log_ticks(rel, "x")
+    rule = f"F >= {fit_factor:g} F_onset (F_onset = smallest periodic F of the series)"
     legend_below(fig, handles, labels, ncols=1 if len(series) > 1 else 2,
-                 title=f"dashed: fits over the periodic rows with F >= {fit_factor:g} F_onset "
-                       "(F_onset = smallest periodic F of the series)")
+                 title=f"dashed: fits over the periodic rows with {rule}" if fits
+                 else f"no fits: no series has 3 periodic rows with {rule}")
     return fig
 
 

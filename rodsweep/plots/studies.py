@@ -49,9 +49,9 @@ def critical_figure(table: dict):
                         marker="o", ms=4, capsize=3, color=color[key], label=key)
         ax.set(title=f"drag: {drag}", xlabel="slack 1 - L_ee/L", ylabel="F_cr (N/m)")
     if len(axes) == 1:
-        legend_right(axes[0], title="error bars: bracket")
+        legend_right(axes[0], title="error bars: bracket F_cr_lo..F_cr_hi")
     else:
-        legend_below(fig, ncols=min(3, max(1, len(keys))), title="error bars: bracket")
+        legend_below(fig, ncols=min(3, max(1, len(keys))), title="error bars: bracket F_cr_lo..F_cr_hi")
     return fig
 
 
