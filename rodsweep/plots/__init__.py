@@ -26,9 +26,12 @@ __all__ = ["FORMATS", "NothingToPlot", "basestate_figure", "critical_figure", "f
 PLOTTED = ("critical", "frequency", "basestate", "simulate", "cycles")
 
 
-def _finite(table: dict, name: str) -> np.ndarray:
-    return done(table) & np.isfinite(np.asarray(table[name], float)) if name in table \
-        else np.zeros(len(table["status"]), bool)
+def _finite(table: dict, name: str, positive: bool = False) -> np.ndarray:
+    """Rows that are done and hold a finite (and, with ``positive``, > 0) value of ``name``."""
+    if name not in table:
+        return np.zeros(len(table["status"]), bool)
+    v = np.asarray(table[name], float)
+    return done(table) & np.isfinite(v) & ((v > 0) if positive else True)
 
 
 def plot_results(path: str | Path, outdir: str | Path, fmt: str = "png", dpi: int = 120) -> list[Path]:
@@ -45,8 +48,7 @@ def plot_results(path: str | Path, outdir: str | Path, fmt: str = "png", dpi: in
             figures.append(("critical-Fcr-vs-slack", critical_figure(table)))
             if (_finite(table, "E_B0") & _finite(table, "slack")).any():
                 figures.append(("critical-EB0-vs-slack", critical_energy_figure(table)))
-        elif study == "frequency" and (_finite(table, "frequency_hz")
-                                       & (np.nan_to_num(table.get("frequency_hz", 0.0)) > 0)).any():
+        elif study == "frequency" and _finite(table, "frequency_hz", positive=True).any():
             figures.append(("frequency-vs-F", frequency_figure(table)))
             if _paper_ok(lambda table=table: paper_frequency_figure([table])):
                 figures.append(("frequency-paper", paper_frequency_figure([table])))
