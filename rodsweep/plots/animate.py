@@ -76,6 +76,8 @@ def animate_run(path, out: str | Path | None = None, *, point: str | int | None 
     """
     path = Path(path)
     label, slug, traj = pick_run(path, point)
+    if "z" in traj:                 # a 3D run (model: 3d): what is drawn is its x-y projection
+        label += " (x-y projection)"
     out = Path(out) if out is not None else path.with_name(f"{path.stem}-{slug}.gif")
     suffix = out.suffix.lower()
     if suffix not in (".gif", ".mp4"):
