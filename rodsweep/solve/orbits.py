@@ -280,7 +280,7 @@ class Orbit:
         return self.n_unstable == 0
 
 
-def newton(omap: OrbitMap, start: State, T: float, F: float, *, tol: float = 1e-9,
+def newton(omap: OrbitMap, start: State, T: float, F: float, *, tol: float = 1e-8,
            max_iter: int = 15, arclength=None, gmres_tol: float = 1e-9):
     """Newton-Krylov on the shooting problem. Unknowns (z, T) at fixed F, or (z, T, F) when
     ``arclength = (X_pred, tau, weights)`` adds Keller's equation <w (X - X_pred), tau> = 0
@@ -335,7 +335,7 @@ def newton(omap: OrbitMap, start: State, T: float, F: float, *, tol: float = 1e-
 
 
 def shoot(scene: Scene, start: State, T: float, *, solver: Solver, n_steps: int | None = None,
-          F: float | None = None, tol: float = 1e-9, max_iter: int = 15,
+          F: float | None = None, tol: float = 1e-8, max_iter: int = 15,
           multipliers: int = 12) -> Orbit:
     """The periodic orbit of the discrete map near (start, T) at force ``F`` (default
     ``scene.F``): Newton-Krylov shooting, then ``multipliers`` Floquet multipliers (0: none).
@@ -531,7 +531,13 @@ def _one_way(scene, solver, first: Orbit, second: Orbit, *, F_min, F_max, ds, ma
             X_guess = Xc + ds_now * dirv
             nxt = _corrector(omap, X_guess, tau, w, cur.state, tol=tol, k_mu=k_mu)
             if nxt.ok:
-                break
+                # a corrector that landed on the branch behind a tight turn (the hyperplane cuts
+                # the curve twice) shows as a secant turned by more than ~37 degrees: retry shorter
+                sec = w * (_X(omap, nxt) - Xc)
+                if float(sec @ tau) / max(np.linalg.norm(sec), 1e-300) > 0.8 or \
+                        ds_now / 2 < ds_min:
+                    break
+                nxt.status = "turned-back"
             ds_now /= 2
             if ds_now < ds_min:
                 break
@@ -651,7 +657,7 @@ def _locate_root(omap, a, b, pa, pb, w, kind, psi, *, tol, k_mu, iters=3):
 
 def continue_branch(scene: Scene, start: Orbit, *, solver: Solver, F_min: float, F_max: float,
                     ds: float = 0.05, max_points: int = 40, T_max: float | None = None,
-                    amp_min: float | None = None, tol: float = 1e-9, multipliers: int = 8,
+                    amp_min: float | None = None, tol: float = 1e-8, multipliers: int = 8,
                     dF0: float | None = None, log=lambda msg: None) -> CycleBranch:
     """Pseudo-arclength continuation of the periodic orbit ``start`` in F, both ways (down first),
     until F leaves [F_min, F_max], the amplitude falls below ``amp_min`` (default 1e-3 L: the
