@@ -72,12 +72,14 @@ def _frequency_table_values(amplitude=True):
                  "drag": "morrison", "F": F, "frequency_hz": 0.05 * F**b,
                  "quality": "periodic" if F > 12 else "not-periodic"}
             if amplitude:
-                v["amplitude"] = 1.5
+                v["amplitude"] = 1.5 if F > 12 else 1e-6
+                v["period_zc"] = 1.0 / v["frequency_hz"]
             values.append(v)
     return values
 
 
-FREQ_COLUMNS = [("frequency_hz", "f8", "Hz", ""), ("quality", "str", "", ""), ("amplitude", "f8", "m", "")]
+FREQ_COLUMNS = [("frequency_hz", "f8", "Hz", ""), ("quality", "str", "", ""), ("amplitude", "f8", "m", ""),
+                ("period_zc", "f8", "s", "")]
 
 
 # ----------------------------------------------------------------------------- checks
@@ -179,6 +181,7 @@ def test_frequency_figures_fit_in_series_colour_with_range(tmp_path):
     # F_onset = 16, so the paper fit uses F >= 48 and says so
     assert any("FF, slack 0.3: fit b = 0.800 ± 0.000 over F = 54–120 N/m (3 pts)" in lab for lab in labels)
     assert "F >= 3 F_onset" in fig.legends[0].get_title().get_text()
+    check_figure(paper.onset_frequency_figure(table))
 
 
 def test_paper_frequency_figure_says_when_it_cannot_fit(tmp_path):

@@ -469,8 +469,10 @@ def onset_frequency_figure(table: dict):
         f = np.where(table["quality"][sel] == "periodic", table[name][sel], 1.0 / table["period_zc"][sel])
         per = (table["quality"][sel] == "periodic") & (table["amplitude"][sel] > 0.01)
         f = np.where(table["amplitude"][sel] > 0.01, f, 0.0)
-        ax.plot(table["F"][sel][per], f[per], "o-", color=c, label=f"{key} (periodic)")
-        ax.plot(table["F"][sel][~per], f[~per], "o", mfc="none", color=c, label=f"{key} (other)")
+        ax.plot(table["F"][sel][per], f[per], "o-", color=c, label=key if per.any() else "_nolegend_")
+        ax.plot(table["F"][sel][~per], f[~per], "o", mfc="none", color=c,
+                label="_nolegend_" if per.any() else key)
+    ax.plot([], [], "o", mfc="none", color="0.4", label="open: not periodic, or at rest (f = 0)")
     ax.set(xlabel="F (N/m)", ylabel="frequency (Hz)",
            title="frequency near onset (0 = at rest: amplitude < 1 cm)")
     legend_right(ax, fontsize="x-small")
