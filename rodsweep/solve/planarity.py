@@ -240,6 +240,8 @@ def oop_floquet(scene: Scene, state: State, period: float, *, solver: Solver,
     vscale = L / period
     products = 0
 
+    size = [eps]   # shrinks when a perturbation grows out of the linear range
+
     def apply(xv):
         nonlocal products
         xv = np.real(np.asarray(xv)).ravel()
@@ -247,16 +249,21 @@ def oop_floquet(scene: Scene, state: State, period: float, *, solver: Solver,
         if nrm == 0:
             return np.zeros(2 * m)
         d = xv / nrm
-        pert = st.copy()
-        pert.u[slots] += eps * L * (Z @ d[:m])
-        pert.v[slots] += eps * vscale * (Z @ d[m:])
-        tr = integrate3d(scene, pert, solver=solver, t_end=st.t + period, save_dt=period)
-        products += 1
-        if not tr.ok:
-            raise RuntimeError(f"3D integration of a perturbed cycle failed: {tr.message}")
-        du = (tr.final.u[slots] - base.final.u[slots]) / (eps * L)
-        dv = (tr.final.v[slots] - base.final.v[slots]) / (eps * vscale)
-        return nrm * np.concatenate([Z.T @ du, Z.T @ dv])
+        for _attempt in range(4):
+            e = size[0]
+            pert = st.copy()
+            pert.u[slots] += e * L * (Z @ d[:m])
+            pert.v[slots] += e * vscale * (Z @ d[m:])
+            tr = integrate3d(scene, pert, solver=solver, t_end=st.t + period, save_dt=period)
+            products += 1
+            grown = tr.ok and np.abs(tr.final.u[slots] - base.final.u[slots]).max() > 1e-3 * L
+            if tr.ok and not grown:
+                du = (tr.final.u[slots] - base.final.u[slots]) / (e * L)
+                dv = (tr.final.v[slots] - base.final.v[slots]) / (e * vscale)
+                return nrm * np.concatenate([Z.T @ du, Z.T @ dv])
+            size[0] = e * 1e-3   # a huge multiplier: stay linear over the period
+        raise RuntimeError("out-of-plane perturbations of the cycle leave the linear range even "
+                           f"at size {size[0]:.1e} L: the multiplier exceeds ~1e9")
 
     # the exact symmetry of a round rod whose ends lie on the x axis: rotation of the whole
     # orbit about that axis (with the uniform material counter-rotation) maps cycles to cycles,

@@ -91,7 +91,11 @@ def frequency_auto(scene: Scene, study: StudyFile, planar_final, period: float) 
     solver: Solver = study.solver.build()
     if not (math.isfinite(period) and period > 0) or planar_final is None:
         return {"model_used": "planar", "planar_stable": -1}
-    fl = oop_floquet(scene, planar_final, period, solver=solver, tol=MULTIPLIER_TOL)
+    try:
+        fl = oop_floquet(scene, planar_final, period, solver=solver, tol=MULTIPLIER_TOL)
+    except RuntimeError as exc:   # the planar row stands; its 3D verdict is missing, and says why
+        return {"model_used": "planar", "planar_stable": -1,
+                "_log": f"F = {scene.F:g} N/m: out-of-plane check failed: {exc}"}
     row = {"oop_multiplier_max": fl.multiplier_max, "planar_stable": int(fl.stable),
            "model_used": "planar", "motion": "planar-flapping"}
     if fl.stable:
