@@ -206,6 +206,10 @@ def simulate_figure(traj: dict, title: str = "", points: list[float] | None = No
         paths.plot(traj["x"][-1], traj["y"][-1], color="0.55", lw=1.2, label=f"rod, t = {t[-1]:g} s")
     draw_points(paths, traj, points, lw=0.8)
     paths.set(xlabel="x (m)", ylabel="y (m)", aspect="equal", title="material-point paths")
+    if not paths.get_lines():       # a run that stored energies only: say so, no empty frame
+        paths.set_axis_off()
+        paths.text(0.5, 0.5, "no positions stored\n(arrays x, y, points)", ha="center", va="center",
+                   transform=paths.transAxes, color="0.4")
     legend_right(paths)
     if title:
         fig.suptitle(title)
