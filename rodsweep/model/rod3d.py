@@ -370,16 +370,30 @@ def jacobian3d(scene: Scene, u: np.ndarray, v=None, acc=None, *, ck=1.0, cv=0.0,
 
 
 def newton_static3d(scene: Scene, u0: np.ndarray, *, tol: float = 1e-11, max_it: int = 30,
-                    F: float | None = None, **kw):
-    """Static equilibrium near ``u0`` (v = acc = 0). Returns (u, converged, iterations)."""
+                    F: float | None = None, planar: bool | None = None, **kw):
+    """Static equilibrium near ``u0`` (v = acc = 0). Returns (u, converged, iterations).
+
+    ``planar`` (default: whether ``u0`` is planar, z = p1 = p2 = 0): solve only the in-plane
+    block and keep the out-of-plane unknowns at 0. By the reflection z -> -z the out-of-plane
+    residual vanishes identically at planar states, and the full static Jacobian of a round FF
+    or PF rod is singular there (the state can turn about the chord)."""
     u = np.array(u0, dtype=np.float64)
+    n = u.shape[0]
     qm = q_mask(n_elements_of(u))
-    pos = qm & ((np.arange(u.shape[0]) - 2) % K.BLK < 3)
+    pos = qm & ((np.arange(n) - 2) % K.BLK < 3)
+    if planar is None:
+        planar = (np.abs(positions(u)[:, 2]).max() == 0.0
+                  and np.abs(quaternions(u)[:, 1:3]).max() == 0.0)
+    idx = np.flatnonzero(_blocks(scene, u)[0]) if planar else np.arange(n)
     L = scene.rod.L
     for it in range(1, max_it + 1):
         R, Jm = jacobian3d(scene, u, F=F, **kw)
+        Jm = Jm.tocsc()
+        if planar:
+            Jm = Jm[idx][:, idx].tocsc()
         try:
-            du = spla.spsolve(Jm.tocsc(), -R)
+            du = np.zeros(n)
+            du[idx] = spla.spsolve(Jm, -R[idx])
         except RuntimeError:
             return u, False, it
         if not np.all(np.isfinite(du)):
