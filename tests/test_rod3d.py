@@ -753,3 +753,19 @@ def test_torsional_modes_damped_at_flapping_step():
         tw = np.abs(tr.twist).max(-1)
         out[rho] = tw[-1] / tw[0]
     assert out[0.8] < 0.02 and out[0.5] < 1e-10 and out[1.0] > 0.8
+
+
+def test_full_spectrum_is_the_union_of_the_planar_blocks():
+    """spectrum3d (no symmetry split) about a planar cantilever state under F = 20 EI/L^3 with
+    Stokes drag equals the in-plane and out-of-plane spectra together."""
+    N = 10
+    sc = paper_scene("cantilever", F=20 * FS, drag="stokes")
+    u, ok, _ = M.newton_static3d(sc, M.straight_state3d(sc, N).u)
+    assert ok
+    full = M.spectrum3d(sc, u, I1=0.7 * ROD.I).mu
+    ip, op = M.planar_spectra3d(sc, u, I1=0.7 * ROD.I)
+    both = np.concatenate([ip.mu, op.mu])
+    assert full.shape == both.shape
+    d = np.abs(full[:, None] - both[None, :])
+    tol = 1e-7 * np.maximum(np.abs(full)[:, None], 1.0)
+    assert np.all((d < tol).any(1)) and np.all((d < tol.max()).any(0))
