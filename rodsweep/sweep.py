@@ -48,7 +48,7 @@ from rich.text import Text
 from rodsweep import limits, studies
 from rodsweep.config import Study
 from rodsweep.schema import StudyFile
-from rodsweep.store import SweepWriter
+from rodsweep.store import StoreError, SweepWriter
 
 BACKENDS = ("loky", "dask", "sequential")
 #: the quality column the sweep adds to studies that declare none
@@ -440,8 +440,11 @@ def run_study(study: Study, *, out: str | Path | None = None, jobs: int = 2, bac
             sig.stop_raising()
         except BaseException as exc:
             sig.stop_raising()
-            reason = f"the sweep stopped: {exc}"
-            raise
+            if sig.received is None or isinstance(exc, (SweepError, StoreError)):
+                reason = f"the sweep stopped: {exc}"
+                raise
+            # a worker killed by the same signal (Ctrl-C reaches the whole process group): an
+            # interruption like any other
         finally:
             sig.stop_raising()
             if writer is not None:

@@ -170,3 +170,13 @@ def test_basestate_and_simulate_figures_via_cli(tmp_path):
     assert set(store.read_arrays(path, "simulate")) == set(traj)
     result = runner.invoke(app, ["plot", str(path), "-o", str(tmp_path / "s")])
     assert result.exit_code == 0 and list((tmp_path / "s").glob("simulate*.png"))
+
+
+def test_readme_command_table_lists_every_command():
+    import re
+    from pathlib import Path
+
+    import typer
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    listed = set(re.findall(r"^\| `rodsweep (\w+)", readme, flags=re.M))
+    assert listed == set(typer.main.get_command(app).commands), listed
