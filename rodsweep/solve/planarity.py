@@ -240,7 +240,7 @@ def oop_floquet(scene: Scene, state: State, period: float, *, solver: Solver,
     vscale = L / period
     products = 0
 
-    size = [eps]   # shrinks when a perturbation grows out of the linear range
+    eps_now = [eps]   # shrinks when a perturbation grows out of the linear range
 
     def apply(xv):
         nonlocal products
@@ -250,7 +250,7 @@ def oop_floquet(scene: Scene, state: State, period: float, *, solver: Solver,
             return np.zeros(2 * m)
         d = xv / nrm
         for _attempt in range(4):
-            e = size[0]
+            e = eps_now[0]
             pert = st.copy()
             pert.u[slots] += e * L * (Z @ d[:m])
             pert.v[slots] += e * vscale * (Z @ d[m:])
@@ -261,9 +261,9 @@ def oop_floquet(scene: Scene, state: State, period: float, *, solver: Solver,
                 du = (tr.final.u[slots] - base.final.u[slots]) / (e * L)
                 dv = (tr.final.v[slots] - base.final.v[slots]) / (e * vscale)
                 return nrm * np.concatenate([Z.T @ du, Z.T @ dv])
-            size[0] = e * 1e-3   # a huge multiplier: stay linear over the period
+            eps_now[0] = e * 1e-3   # a huge multiplier: stay linear over the period
         raise RuntimeError("out-of-plane perturbations of the cycle leave the linear range even "
-                           f"at size {size[0]:.1e} L: the multiplier exceeds ~1e9")
+                           f"at size {eps_now[0]:.1e} L: the multiplier exceeds ~1e9")
 
     # the exact symmetry of a round rod whose ends lie on the x axis: rotation of the whole
     # orbit about that axis (with the uniform material counter-rotation) maps cycles to cycles,
