@@ -179,4 +179,5 @@ def test_readme_command_table_lists_every_command():
     import typer
     readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
     listed = set(re.findall(r"^\| `rodsweep (\w+)", readme, flags=re.M))
-    assert listed == set(typer.main.get_command(app).commands), listed
+    commands = set(typer.main.get_command(app).commands) - {"toy", "toy_interrupt"}  # test plug-ins
+    assert listed == commands, listed ^ commands
