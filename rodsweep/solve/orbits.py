@@ -569,6 +569,12 @@ def _one_way(scene, solver, first: Orbit, second: Orbit, *, F_min, F_max, ds, ma
         cfit = np.polyfit(a3, F3, 1)
         events.append(Event("hopf", float(cfit[1]), float(out[-1].T), 0.0, len(out),
                             "amplitude^2 linear in F over the last 3 points, extrapolated to 0"))
+    elif end.startswith("failed") and len(out) >= 4 and out[-1].T > 1.25 * first.T \
+            and np.all(np.diff([o.T for o in out[-4:]]) > 0):
+        # shooting near a saddle loses conditioning as the period grows: report the trend
+        Fh, how = _homoclinic_fit(out[-6:])
+        events.append(Event("homoclinic", Fh, float(cur.T), float(cur.amplitude), len(out),
+                            f"continuation stopped with the period growing ({end}); {how}"))
     elif end == "homoclinic":
         Fh, how = _homoclinic_fit(out[-6:])
         events.append(Event("homoclinic", Fh, float(cur.T), float(cur.amplitude), len(out),
