@@ -451,6 +451,9 @@ def run_study(study: Study, *, out: str | Path | None = None, jobs: int = 2, bac
                 _finish(writer, sig, t0, reason)
             if shutdown and backend == "loky":
                 shutdown_workers()
+        if writer is None:     # interrupted before the results file was opened: nothing ran
+            return Summary(path, study.name, len(points), 0, 0, 0, len(points),
+                           time.perf_counter() - t0, {}, sig.received or signal.SIGINT, strict)
         table = writer.table_after
         status = list(table["status"])
         done = [i for i, s in enumerate(status) if s == "done"]
