@@ -4,8 +4,9 @@ load, CLI import, worker start), parallel scaling (-j 2 against -j 1, a Dask Loc
 (the per-process branch cache), Richardson refinement, and how a sweep's cost grows with N,
 t_end and the number of points (fitted exponents).
 
-    python scripts/bench_sweep.py            # ~15 min on 2 loaded cores -> docs/perf/bench_sweep.json
-    python scripts/bench_sweep.py --quick    # ~4 min, fewer repeats, no fig5a -> bench_sweep_quick.json
+    python scripts/bench_sweep.py            # ~15 min on 2 idle cores -> docs/perf/bench_sweep.json
+    python scripts/bench_sweep.py --quick    # one repeat, configs/paper/quick/fig5a.yaml -> bench_sweep_quick.json
+    options: --fig5a PATH (the third scaling sweep), --repeat R
 
 The machine is shared and noisy: every speed is also reported as a ratio against a baseline
 measured in the same run (``baseline_s``: one 20 s FF integration at N = 50 in this process,
@@ -80,6 +81,9 @@ def fixed_costs(cache: Path) -> dict:
     """First run (cold cache) and warm runs of the quick start; CLI import; warm-up parts."""
     res = {"quickstart_first_run": cli_run(CFG / "quickstart.yaml", 2, cache)}
     res["quickstart_warm"] = [cli_run(CFG / "quickstart.yaml", j, cache) for j in (2, 1, 2, 1)]
+    res["quickstart_warm_median_s"] = {
+        f"j{j}": statistics.median(r["wall_s"] for r in res["quickstart_warm"][j % 2 == 1::2]
+                                   ) for j in (2, 1)}
     t0 = time.perf_counter()
     subprocess.run([sys.executable, "-c", "import rodsweep.cli"], check=True)
     res["cli_import_s"] = time.perf_counter() - t0
@@ -121,7 +125,7 @@ print(json.dumps({"fresh_pool_s": t1 - t0, "reused_pool_s": time.perf_counter() 
     return json.loads(p.stdout.strip().splitlines()[-1])
 
 
-def scaling(cfgs, repeat: int, cache: Path) -> dict:
+def scaling(cfgs, repeat: int, cache: Path, dask: bool = True) -> dict:
     out = {}
     for cfg in cfgs:
         runs = {"j1": [], "j2": [], "dask2": [], "baseline_s": []}
@@ -129,7 +133,10 @@ def scaling(cfgs, repeat: int, cache: Path) -> dict:
             runs["baseline_s"].append(baseline())
             runs["j1"].append(cli_run(cfg, 1, cache))
             runs["j2"].append(cli_run(cfg, 2, cache))
-            runs["dask2"].append(cli_run(cfg, 2, cache, backend="dask"))
+            if dask:
+                runs["dask2"].append(cli_run(cfg, 2, cache, backend="dask"))
+            else:
+                runs["dask2"].append({"wall_s": math.nan, "sweep_wall_s": math.nan})
         med = {k: statistics.median(r["wall_s"] for r in runs[k]) for k in ("j1", "j2", "dask2")}
         sweep = {k: statistics.median(r["sweep_wall_s"] for r in runs[k]) for k in ("j1", "j2", "dask2")}
         work = statistics.median(sum(r["point_wall_s"]) for r in runs["j1"])
@@ -262,8 +269,11 @@ def growth(quick: bool) -> dict:
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--fig5a", type=Path, default=None)
+    ap.add_argument("--repeat", type=int, default=None)
     args = ap.parse_args(argv)
-    repeat = 1 if args.quick else 3
+    repeat = args.repeat or (1 if args.quick else 3)
+    fig5a = args.fig5a or CFG / "paper" / ("quick" if args.quick else "") / "fig5a.yaml"
     t_all = time.perf_counter()
     cache = TMP / "numba-cache"
     warm_up()
@@ -281,12 +291,10 @@ def main(argv=None):
     res["worker_start"] = worker_start()
     print(f"worker start: fresh pool of 2 {res['worker_start']['fresh_pool_s']:.2f} s, reused "
           f"{res['worker_start']['reused_pool_s']:.2f} s", flush=True)
-    cfgs = [CFG / "smoke-critical.yaml", CFG / "smoke-frequency.yaml"]
-    if not args.quick:
-        cfgs.append(CFG / "paper" / "fig5a.yaml")
-    res["scaling"] = scaling(cfgs[:2], repeat, cache)
-    if not args.quick:
-        res["scaling"].update(scaling(cfgs[2:], 1, cache))
+    res["scaling"] = scaling([CFG / "smoke-critical.yaml", CFG / "smoke-frequency.yaml"], repeat,
+                             cache)
+    res["scaling"]["fig5a"] = scaling([fig5a], 1, cache, dask=False)[fig5a.stem]
+    res["scaling"]["fig5a"]["config"] = str(fig5a.relative_to(ROOT))
     res["memory"] = worker_memory()
     print(f"peak RSS per worker {res['memory']['worker_peak_rss_mib']} MiB, parent "
           f"{res['memory']['parent_peak_rss_mib']:.0f} MiB", flush=True)
