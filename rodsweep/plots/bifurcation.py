@@ -1,10 +1,10 @@
 """Bifurcation diagram of the ``cycles`` study, from the results file alone: amplitude (half
 peak-to-peak transverse displacement of s = 0.75 L) against F, one panel per branch (sweep
 point). The static branch is the amplitude-0 line (solid where it exists and is stable, i.e.
-below the onset F_onset; dashed above); periodic orbits stable solid, unstable dashed; located
-events marked (fold of cycles, period doubling, torus, Hopf and homoclinic ends) from the
-``events`` column; the start of the continuation as an open circle. A second row shows the
-period against F."""
+below the onset F_onset; dashed above); periodic orbits stable solid, unstable dashed,
+undetermined stability grey crosses; located events marked (fold of cycles, period doubling,
+torus, Hopf and homoclinic ends) from the ``events`` column; the start of the continuation as
+an open circle. A second row shows the period against F."""
 
 from __future__ import annotations
 
@@ -37,12 +37,17 @@ def bifurcation_figure(table: dict, arrays: dict[str, dict]):
         a = arrays[table["run_id"][i]]
         ax, axT = axes[0, col], axes[1, col]
         F, amp, T = (np.asarray(a[k], float) for k in ("F", "amplitude", "period_s"))
-        stable = np.asarray(a["stable"]).astype(bool)
+        code = np.asarray(a["stable"]).astype(int)
+        stable = code == 1
         for lo, hi, st in _segments(stable):
-            sl = slice(max(lo - 1, 0) if not st else lo, hi)   # join the dashed part to its neighbour
+            sl = slice(max(lo - 1, 0) if not st else lo, min(hi + 1, len(F)) if not st else hi)
             kw = dict(color="C0", ls="-" if st else "--", lw=1.6)
             ax.plot(F[sl], amp[sl], **kw, label="stable cycles" if st else "unstable cycles")
             axT.plot(F[sl], T[sl], **kw)
+        und = code == -1
+        if und.any():
+            ax.plot(F[und], amp[und], "x", color="0.5", ms=4, label="stability undetermined")
+            axT.plot(F[und], T[und], "x", color="0.5", ms=4)
         Fon = float(table["F_onset"][i]) if "F_onset" in table else float("nan")
         Flo, Fhi = float(np.nanmin(F)), float(np.nanmax(F))
         if np.isfinite(Fon):
@@ -68,5 +73,7 @@ def bifurcation_figure(table: dict, arrays: dict[str, dict]):
             title += f", slack {table['slack'][i]:g}"
         ax.set(title=title, xlabel="F (N/m)", ylabel="amplitude at s = 0.75 L (m)")
         axT.set(xlabel="F (N/m)", ylabel="period (s)")
-        ax.legend(fontsize="x-small")
+        handles, labels = ax.get_legend_handles_labels()
+        keep = dict(zip(labels, handles))     # one entry per label
+        ax.legend(keep.values(), keep.keys(), fontsize="x-small")
     return fig

@@ -10,7 +10,8 @@ where the branch has folded), shoots the orbit the run settled on and continues 
 The row holds the branch's summary; the per-branch-point table is stored as per-point arrays
 (``_arrays``): F, period_s, frequency_hz, amplitude (half peak-to-peak transverse displacement
 of s = 0.75 L, m), multiplier_max (largest nontrivial |mu|), trivial_error (|mu_trivial - 1|),
-n_unstable, stable (0/1), event_code (index into :data:`rodsweep.solve.orbits.EVENTS`) and s
+n_unstable, stable (1, 0, or -1 = undetermined: the phase multiplier was not found within 1e-2
+of 1), event_code (index into :data:`rodsweep.solve.orbits.EVENTS`) and s
 (arclength in the continuation metric).
 """
 
@@ -28,6 +29,9 @@ from rodsweep.solve.orbits import EVENTS, continue_branch, from_integration, sho
 from rodsweep.solve.stability import onset as linear_onset
 from rodsweep.solve.statics import base_state
 from rodsweep.studies._scene import scene_for
+
+#: |mu_trivial - 1| above which a point's stability is reported undetermined (stable = -1)
+TRIVIAL_TOL = 1e-2
 
 COLUMNS = (
     ("onset", "str", "", "loss of the static state: hopf | fold | divergence | none"),
@@ -50,6 +54,7 @@ COLUMNS = (
     ("end_up", "str", "", "how the upward continuation stopped"),
     ("n_points", "i8", "1", "branch points"),
     ("n_stable", "i8", "1", "branch points with all nontrivial |mu| <= 1"),
+    ("n_undetermined", "i8", "1", "branch points whose phase multiplier is not within 1e-2 of 1"),
     ("trivial_error_max", "f8", "1", "largest |mu_trivial - 1| on the branch"),
     ("result", "str", "", "ok | no-flapping | start-failed | shooting-failed"),
 )
@@ -102,8 +107,12 @@ def summarize(br, F_onset: float, onset_kind: str) -> dict:
     amp = br.column("amplitude")
     mu = np.array([o.mu_max for o in br.orbits])
     nun = np.array([o.n_unstable for o in br.orbits], dtype=np.int64)
-    stable = nun == 0
     triv = np.array([abs(o.trivial - 1) for o in br.orbits])
+    # the phase multiplier not found near 1 (ill-conditioned monodromy, e.g. close to a
+    # homoclinic orbit): the stability of that point is undetermined
+    reliable = triv < TRIVIAL_TOL
+    stable = (nun == 0) & reliable
+    stable_code = np.where(reliable, (nun == 0).astype(np.int64), -1)
     codes = np.array([EVENTS.index(c.split("+")[0]) if c.split("+")[0] in EVENTS else 0
                       for c in br.codes], dtype=np.int64)
     first = {}
@@ -120,7 +129,7 @@ def summarize(br, F_onset: float, onset_kind: str) -> dict:
                                   "amplitude": round(e.amplitude, 9), "how": e.how}
                                  for e in br.events]),
            "end_down": br.end_down, "end_up": br.end_up, "n_points": len(F),
-           "n_stable": int(stable.sum()),
+           "n_stable": int(stable.sum()), "n_undetermined": int((~reliable).sum()),
            "trivial_error_max": float(np.nanmax(triv)) if len(triv) else float("nan"),
            "result": "ok"}
     # a stable fold event refines F_off (the branch's lowest stable point is a grid value)
@@ -129,12 +138,12 @@ def summarize(br, F_onset: float, onset_kind: str) -> dict:
         row["F_off"] = min(row["F_off"], min(e.F for e in folds))
     if math.isfinite(F_onset):
         below = stable & (F < F_onset)
-        unstable_below = (~stable) & (F < F_onset)
+        unstable_below = (~stable) & reliable & (F < F_onset)
         row["criticality"] = ("subcritical" if below.any() else
                               "supercritical" if onset_kind == "hopf" and stable.any() else
                               "undetermined")
         row["margin_min"] = float(amp[unstable_below].min()) if unstable_below.any() else float("nan")
     row["_arrays"] = {"F": F, "period_s": T, "frequency_hz": 1.0 / T, "amplitude": amp,
                       "multiplier_max": mu, "trivial_error": triv, "n_unstable": nun,
-                      "stable": stable.astype(np.int64), "event_code": codes, "s": br.s}
+                      "stable": stable_code, "event_code": codes, "s": br.s}
     return row
