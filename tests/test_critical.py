@@ -129,3 +129,164 @@ def test_downward_sweep_hysteresis():
                           t_end=40.0, t_max=400.0, save_dt=0.05)
     # bistable window: flapping persists at a force where the rest state was found stable
     assert th.onset == "fold" and th.F_off_lo < th.F_off < th.F_lo
+
+
+# --- the rest protocol (force.start: rest) and error bars (solver.refine: richardson) ---------
+
+import rodsweep.solve.branches as _branches          # noqa: E402
+import rodsweep.solve.critical as _critical          # noqa: E402
+import rodsweep.solve.stability as _stability        # noqa: E402
+from rodsweep.solve.critical import (classify, crossing_force, fold_force,  # noqa: E402
+                                     rest_threshold, richardson)
+
+NF = 12          # fast tests: coarse rods, both methods at the same N
+
+
+def _no_continuation(monkeypatch):
+    def boom(*args, **kwargs):
+        raise AssertionError("the rest protocol called the continuation")
+    for mod in (_branches, _critical):
+        monkeypatch.setattr(mod, "static_branch", boom, raising=False)
+        monkeypatch.setattr(mod, "state_at_force", boom, raising=False)
+    monkeypatch.setattr(_stability, "onset", boom)
+
+
+def _protocols(bc, drag, slack=0.0, n=NF, rtol=0.01, window=(0.9, 1.03), t_max=160.0,
+               monkeypatch=None):
+    """(linear onset, rest threshold, static threshold) at n segments; the bisection bracket
+    is a window around the expected force (it only saves runs: each protocol expands it when
+    it does not straddle its own threshold)."""
+    sc = paper_scene(bc, slack=slack, drag=drag, perturbation=Perturbation(1e-3, 0.5))
+    u = base_state(sc, n).u
+    lin = onset(sc, u, F_max=100.0)
+    kw = dict(solver=Solver(n_elements=n), bracket=(window[0] * lin.F, window[1] * lin.F),
+              rtol=rtol, F_max=100.0, t_end=40.0, t_max=t_max, save_dt=0.05)
+    static = bisect_threshold(sc, u, **kw)
+    if monkeypatch is not None:
+        _no_continuation(monkeypatch)
+    rest = rest_threshold(sc, u, ramp=0.0, downward=False, **kw)
+    return lin, rest, static
+
+
+@pytest.mark.parametrize("drag", ["stokes", "none"])
+def test_cantilever_both_protocols_find_the_hopf_to_the_bracket(drag, monkeypatch):
+    """The straight cantilever is an equilibrium under any F: rest and static starts coincide,
+    and both must find the linear Hopf to within the bracket width (rtol), not 2 %. The rest
+    bisection runs with the continuation unavailable (it must not need it)."""
+    lin, rest, static = _protocols("cantilever", drag, monkeypatch=monkeypatch)
+    assert lin.kind == "hopf"
+    for th in (rest, static):
+        assert th.status == "ok" and th.onset == "hopf"
+        assert th.F_lo <= lin.F * (1 + 1e-9) and lin.F <= th.F_hi * (1 + 1e-9)
+        assert abs(th.F_cr - lin.F) <= 0.01 * th.F_hi
+    assert all(r.start == "rest" for r in rest.runs)
+
+
+def test_rest_cantilever_independent_of_continuation(monkeypatch):
+    """The same rest bisection with and without the branch code gives the same runs."""
+    sc = paper_scene("cantilever", drag="stokes", perturbation=Perturbation(1e-3, 0.5))
+    u = base_state(sc, 12).u
+    kw = dict(solver=Solver(n_elements=12), bracket=(2.6, 3.3), rtol=0.04, F_max=20.0,
+              t_end=40.0, t_max=160.0, save_dt=0.05, ramp=0.0, downward=False)
+    free = rest_threshold(sc, u, **kw)
+    _no_continuation(monkeypatch)
+    blocked = rest_threshold(sc, u, **kw)
+    assert [r.as_dict() for r in free.runs] == [r.as_dict() for r in blocked.runs]
+    assert blocked.F_cr == free.F_cr and blocked.onset == "hopf"
+
+
+def _fold_window(bc, drag, n, t_max):
+    lin, rest, static = _protocols(bc, drag, slack=0.3, n=n, window=(0.93, 1.02), t_max=t_max)
+    assert lin.kind == "fold"
+    assert static.status == "ok" and static.onset == "fold"
+    assert abs(static.F_cr - lin.F) <= 0.01 * static.F_hi          # static = end of branch
+    assert rest.status == "ok" and rest.onset in ("jump", "hopf")
+    assert rest.F_lo <= lin.F * (1 + 0.01)                          # rest at or below the fold
+    return lin, rest, static
+
+
+def test_fold_protocols_fast():
+    """PF slack 0.3, Morrison: static protocol at the fold, rest protocol at or below it."""
+    _fold_window("PF", "morrison", NF, 160.0)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("bc", ["FF", "PF"])
+@pytest.mark.parametrize("drag", ["none", "stokes", "morrison"])
+def test_fold_protocols_every_drag(bc, drag):
+    _fold_window(bc, drag, 30, 320.0)
+
+
+def test_sudden_load_ringing_is_not_flapping():
+    """Without drag a suddenly applied F below the fold leaves a ringing about the static
+    state under F that never decays: the classifier measures the motion about its own centre,
+    so the ringing is 'stable' (motion ringing); a ramp over 10 s makes it much smaller."""
+    sc = paper_scene("FF", slack=0.3, drag="none", F=5.0, perturbation=Perturbation(1e-3, 0.5))
+    u = base_state(sc.with_(F=0.0), NF).u
+    kw = dict(solver=Solver(n_elements=NF), t_end=40.0, t_max=80.0, save_dt=0.05, centre=True)
+    sudden = classify(sc, u, **kw)
+    ramped = classify(sc, u, ramp=10.0, **kw)
+    assert sudden.verdict == "stable" and sudden.motion == "ringing"
+    assert ramped.verdict == "stable" and ramped.motion in ("ringing", "rest")
+    assert sudden.late_amplitude > 1e-3                 # it does ring (no drag, no decay)
+    assert ramped.late_amplitude < 0.3 * sudden.late_amplitude
+    # the static-protocol measure (displacement from the start) would see the offset too
+    assert sudden.offset > 1e-3
+
+
+def _refined_fold(bc, N):
+    sc = paper_scene(bc, slack=0.3, drag="morrison")
+    F = {n: fold_force(sc, base_state(sc, n).u, F_max=60.0) for n in (N // 2, N, 2 * N)}
+    return sc, richardson(F[N // 2], F[N], F[2 * N])
+
+
+def _check_refined_fold(bc, N, n_ref, order=(1.9, 2.1)):
+    """Refined fold at N (levels N/2, N, 2N) against an independent fine reference (the
+    Richardson value of n_ref and 2 n_ref, >= 100x more accurate than the value tested):
+    within 0.1 %, order measured 2, error estimate within 3x of the true error."""
+    sc, r = _refined_fold(bc, N)
+    Fa, Fb = (fold_force(sc, base_state(sc, n).u, F_max=60.0) for n in (n_ref, 2 * n_ref))
+    ref = Fb + (Fb - Fa) / 3
+    true = abs(r.value - ref)
+    assert true / ref < 1e-3
+    assert order[0] < r.order < order[1]
+    assert true / 3 <= r.err <= 3 * true
+    return r, ref
+
+
+@pytest.mark.parametrize("bc", ["FF", "PF"])
+def test_richardson_fold_fast(bc):
+    _check_refined_fold(bc, 20, 40, order=(1.8, 2.2))   # N = 10 is not yet asymptotic
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("bc", ["FF", "PF"])
+def test_richardson_fold_at_study_resolution(bc):
+    r, ref = _check_refined_fold(bc, 50, 200)
+    assert abs(r.levels[1] / ref - 1) > 3e-3        # unrefined N = 50 is 0.3-0.8 % low
+
+
+def test_richardson_cantilever_against_leipholz():
+    """Leipholz (40.05) and damped (52.0) from N = 10/20/40; true error against a fine
+    reference (Richardson of 40/80, ~16x more accurate); error estimate within
+    3x of it."""
+    for drag, lit in (("none", LEIPHOLZ_F), ("stokes", DAMPED_F)):
+        sc = paper_scene("cantilever", drag=drag)
+        F = {n: crossing_force(sc, base_state(sc, n).u, F_guess=lit * FS) / FS
+             for n in (10, 20, 40, 80)}
+        r = richardson(F[10], F[20], F[40])
+        ref = richardson(F[20], F[40], F[80]).value
+        assert r.value / lit == pytest.approx(1, abs=1e-3)
+        true = abs(r.value - ref)
+        assert true / 3 <= r.err <= 3 * true
+        assert 1.9 < r.order < 2.1
+
+
+def test_refined_row_reports_its_error():
+    settings = StudyFile(study="critical", force={"F_max": 30.0, "bracket": [0.5, 30.0]},
+                         solver={"n_elements": 10, "refine": "richardson"})
+    row = run_point({"bc": "PF", "direction": "towards-fixed", "slack": 0.3, "drag": "morrison",
+                     "method": "linear"}, settings)
+    assert row["onset"] == "fold" and row["protocol"] == "linear"
+    assert row["F_cr_err"] > 0 and row["F_cr_coarse"] < row["F_cr_fine"] < row["F_cr"]
+    assert 1.8 < row["order"] < 2.2 and "richardson" in row["accuracy"]

@@ -308,10 +308,18 @@ def bisect_threshold(scene: Scene, base_u: np.ndarray, *, solver: Solver, bracke
     status "undecided" and the bracket so far (every run, undecided ones included, is kept as
     evidence)."""
     branch = static_branch(scene, base_u, F_max=F_max, stop_at_fold=True)
+    near = None
+    if branch.folds:
+        # the coarse branch's last point before the fold can lie ~1 % below it: re-trace the
+        # end with fine steps so that static starts exist up to the fold itself
+        k0 = max(branch.first_segment() - 1, 0)
+        near = static_branch(scene, branch.u[k0], F0=float(branch.F[k0]), F_max=F_max,
+                             ds=0.02, max_ds=0.02, stop_at_fold=True, max_points=400)
     runs: list[RunEvidence] = []
 
     def run(F):
-        u = state_at_force(scene, base_u, F, branch=branch)
+        br = near if near is not None and F > near.F[0] else branch
+        u = state_at_force(scene, base_u, F, branch=br)
         sc = scene.with_(F=F)
         ev = classify(sc, u if u is not None else base_u, solver=solver, t_end=t_end,
                       t_max=t_max, save_dt=save_dt,
