@@ -175,3 +175,26 @@ def test_F_off_inside_the_downward_sweep_bracket(bc, F0):
                           rtol=0.005, F_max=60.0, t_end=40.0, t_max=320.0, save_dt=0.05,
                           downward=True)
     assert th.F_off_lo <= F_off <= th.F_off * 1.001
+
+
+@pytest.mark.slow
+def test_cantilever_stokes_branch_tends_to_the_hopf_point():
+    """[S] cantilever: the branch continued down from 10 % above the linear onset approaches the
+    Hopf point: amplitude^2 linear in F extrapolates to F_cr, the period tends to 2 pi/omega."""
+    sc0 = paper_scene("cantilever", drag="stokes")
+    N = 12
+    eq = base_state(sc0, N)
+    on = onset(sc0, eq.u, F_max=10.0)
+    sc = sc0.with_(F=1.1 * on.F, perturbation=Perturbation(0.1, 0.5))
+    solver = Solver(n_elements=N, dt=0.01)
+    st, T, how = O.from_integration(sc, rest_state(eq.u), solver=solver, t_settle=150.0)
+    st.t = 0.0
+    orb = O.shoot(sc, st, T, solver=solver)
+    br = O.continue_branch(sc, orb, solver=solver, F_min=on.F, F_max=1.1 * on.F, ds=0.1,
+                           max_points=8)
+    F, A, P = br.column("F"), br.column("amplitude"), br.column("T")
+    k = np.argsort(F)[:3]
+    slope, icpt = np.polyfit(F[k], A[k] ** 2, 1)
+    assert slope > 0                                    # supercritical
+    assert abs(-icpt / slope / on.F - 1) < 5e-3
+    assert abs(P[k[0]] * on.omega / (2 * np.pi) - 1) < 1e-2
