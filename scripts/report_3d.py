@@ -31,7 +31,7 @@ def _table(path: Path, study: str, cols: list[str]) -> list[str]:
 
 def main(out: Path) -> None:
     freq = ["bc", "direction", "slack", "drag", "F", "model_used", "planar_stable",
-            "oop_multiplier_max", "motion", "frequency_hz", "frequency2_hz", "amplitude",
+            "oop_multiplier_max", "motion", "frequency_hz", "frequency_planar_hz", "frequency2_hz", "amplitude",
             "z_amplitude", "quality", "status"]
     sections = [
         ("critical", "critical", ["bc", "direction", "slack", "drag", "F_cr", "onset", "F_cr_oop",

@@ -34,6 +34,7 @@ FREQUENCY_COLUMNS = (
                           "quasi-periodic | chaotic ('' for the planar model)"),
     ("frequency2_hz", "f8", "Hz", "second, independent frequency (quasi-periodic motion)"),
     ("z_amplitude", "f8", "m", "out-of-plane half range of the point s = 0.75 L (3D runs)"),
+    ("frequency_planar_hz", "f8", "Hz", "the planar model's flapping frequency (model: auto)"),
 )
 CRITICAL_COLUMNS = (
     ("F_cr_oop", "f8", "N/m", "first force at which the planar static branch is unstable out of "
@@ -94,10 +95,10 @@ def frequency_auto(scene: Scene, study: StudyFile, planar_final, period: float) 
     try:
         fl = oop_floquet(scene, planar_final, period, solver=solver, tol=MULTIPLIER_TOL)
     except RuntimeError as exc:   # the planar row stands; its 3D verdict is missing, and says why
-        return {"model_used": "planar", "planar_stable": -1,
+        return {"model_used": "planar", "planar_stable": -1, "frequency_planar_hz": 1.0 / period,
                 "_log": f"F = {scene.F:g} N/m: out-of-plane check failed: {exc}"}
     row = {"oop_multiplier_max": fl.multiplier_max, "planar_stable": int(fl.stable),
-           "model_used": "planar", "motion": "planar-flapping"}
+           "model_used": "planar", "motion": "planar-flapping", "frequency_planar_hz": 1.0 / period}
     if fl.stable:
         return row
     kicked = _kicked(scene, "out-of-plane")
