@@ -319,6 +319,15 @@ def _semantic(study: Study) -> list[dict]:
     if m.solver.t_max < m.solver.t_end:
         errs.append({"loc": ("solver", "t_max"), "type": "value", "input": m.solver.t_max,
                      "msg": f"t_max must be >= solver.t_end ({m.solver.t_end} s)"})
+    if m.model != "planar" and m.study in ("critical", "basestate") and \
+            "bisection" in study.axes().get("method", []):
+        errs.append({"loc": ("model",), "type": "value", "input": m.model,
+                     "msg": "the 3D checks of the critical study use the linear method (the "
+                            "out-of-plane onset along the planar branch); bisection runs the "
+                            "planar model only: use model: planar for method: bisection"})
+    if m.model != "planar" and m.study not in ("critical", "frequency", "simulate", "basestate"):
+        errs.append({"loc": ("model",), "type": "value", "input": m.model,
+                     "msg": f"study '{m.study}' runs the planar model only (model: planar)"})
     if _integrates(study) and m.solver.dt * limits.STEPS_MIN > m.solver.t_end * (1 + 1e-9):
         errs.append({"loc": ("solver", "dt"), "type": "value", "input": m.solver.dt,
                      "msg": f"dt must be <= solver.t_end / {limits.STEPS_MIN} = "

@@ -194,3 +194,10 @@ def test_motion_classes_of_known_paths(y, z, motion):
         assert m.freq_hz == pytest.approx(0.5, rel=1e-6)
     if motion == "quasi-periodic":
         assert sorted([m.freq_hz, m.freq2_hz]) == pytest.approx([0.5, 0.5 * math.sqrt(2)], rel=1e-4)
+
+
+def test_3d_model_with_bisection_is_refused_when_read():
+    from rodsweep.config import ConfigError, parse_study
+    with pytest.raises(ConfigError, match=r"x.yaml:2:8: model: .*use model: planar for method: bisection"):
+        parse_study("study: critical\nmodel: 3d\nsweep: {method: [linear, bisection]}\n", source="x.yaml")
+    assert parse_study("study: critical\nmodel: auto\nsweep: {method: linear}\n").model.model == "auto"
