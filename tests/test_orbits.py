@@ -177,7 +177,6 @@ def test_F_off_inside_the_downward_sweep_bracket(bc, F0):
     assert th.F_off_lo <= F_off <= th.F_off * 1.001
 
 
-@pytest.mark.slow
 def test_cantilever_stokes_branch_tends_to_the_hopf_point():
     """[S] cantilever: the branch continued down from 10 % above the linear onset approaches the
     Hopf point: amplitude^2 linear in F extrapolates to F_cr, the period tends to 2 pi/omega."""

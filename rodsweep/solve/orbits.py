@@ -433,7 +433,8 @@ class Event:
 @dataclass
 class CycleBranch:
     """A branch of periodic orbits in order of arclength (index 0 = one end). ``end`` says how
-    each direction stopped (F_min | F_max | hopf | homoclinic | max-points | failed: ...);
+    each direction stopped (F_min | F_max | hopf | homoclinic | reversed | max-points |
+    failed: ...);
     ``events`` the located special points, ``codes`` an EVENTS code per point."""
 
     orbits: list
@@ -546,8 +547,17 @@ def _one_way(scene, solver, first: Orbit, second: Orbit, *, F_min, F_max, ds, ma
             break
         log(f"  F = {nxt.F:.6g} N/m, T = {nxt.T:.6g} s, amplitude = {nxt.amplitude:.4g} m, "
             f"|mu|max = {nxt.mu_max:.4g}, unstable = {nxt.n_unstable}, its = {nxt.iterations}")
+        turned = (nxt.F - cur.F) * (cur.F - prev.F) < 0 and not remeshed
+        if turned and (nxt.amplitude - cur.amplitude) * (cur.amplitude - prev.amplitude) < 0:
+            # F and the amplitude both reverse: the corrector fell back onto the branch already
+            # traced. This happens next to a Hopf point, where a second multiplier tends to 1
+            # (the amplitude direction) and the bordered system becomes singular; a shrinking
+            # amplitude there is the Hopf end, extrapolated below.
+            end = "hopf" if cur.amplitude < prev.amplitude else "reversed"
+            log(f"  reversed at F = {cur.F:.6g} N/m ({end})")
+            break
         # fold of cycles: F turns back (not across a re-discretization)
-        if (nxt.F - cur.F) * (cur.F - prev.F) < 0 and not remeshed:
+        if turned:
             ev = _locate_fold(omap, prev, cur, nxt, w, tol=tol, k_mu=k_mu)
             if ev is not None:
                 ev.index = len(out)
@@ -567,7 +577,7 @@ def _one_way(scene, solver, first: Orbit, second: Orbit, *, F_min, F_max, ds, ma
         F3 = np.array([o.F for o in out[-3:]])
         a3 = np.array([o.amplitude for o in out[-3:]]) ** 2
         cfit = np.polyfit(a3, F3, 1)
-        events.append(Event("hopf", float(cfit[1]), float(out[-1].T), 0.0, len(out),
+        events.append(Event("hopf", float(cfit[1]), float(out[-1].T), 0.0, len(out) - 1,
                             "amplitude^2 linear in F over the last 3 points, extrapolated to 0"))
     elif end.startswith("failed") and len(out) >= 4 and out[-1].T > 1.25 * first.T \
             and np.all(np.diff([o.T for o in out[-4:]]) > 0):
