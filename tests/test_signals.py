@@ -97,3 +97,21 @@ def test_signals_at_random_moments(tmp_path, straight):
         sig = rng.choice([signal.SIGINT, signal.SIGTERM])
         backend = rng.choice(["loky", "sequential"])
         _interrupt_and_resume(tmp_path, straight, sig, backend, rng.uniform(0.0, 1.2), k)
+
+
+def test_a_signal_inside_a_row_write_waits_for_its_end():
+    """The guard around a row write: the signal is held until the write is whole, then raised
+    once; while the sweep cleans up (stop_raising) further signals are only noted."""
+    from rodsweep.sweep import _Signals
+    written = []
+    with _Signals() as sig:
+        with pytest.raises(KeyboardInterrupt):
+            with sig.deferred():
+                os.kill(os.getpid(), signal.SIGTERM)
+                time.sleep(0.05)
+                written.append("row")          # still runs: the write is not cut short
+        assert written == ["row"] and sig.received == signal.SIGTERM
+        sig.stop_raising()
+        os.kill(os.getpid(), signal.SIGINT)    # ignored while cleaning up
+        time.sleep(0.05)
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
