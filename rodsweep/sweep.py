@@ -392,7 +392,7 @@ def run_study(study: Study, *, out: str | Path | None = None, jobs: int = 2, bac
     Raises SweepError for bad options or an unusable backend, store.StoreError for an unusable
     file. Progress, the plan and the results table go to ``console`` (stderr)."""
     jobs = check_options(backend, jobs, scheduler)
-    console = console or Console(stderr=True, log_path=False, quiet=quiet)
+    console = console or Console(stderr=True, log_path=False, quiet=quiet, soft_wrap=True)
     t0 = time.perf_counter()
     spec = studies.get(study.name)
     points, settings, run_ids = study.points(), study.settings(), study.run_ids()
