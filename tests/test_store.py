@@ -2,11 +2,18 @@
 
 Uses the toy study of tests/_toy_study.py (infrastructure only, no physics)."""
 
+import os
+import subprocess
+import sys
+import time
+
 import h5py
 import numpy as np
 import pytest
+from typer.testing import CliRunner
 
 from rodsweep import store, sweep
+from rodsweep.cli import app
 from rodsweep.config import parse_study
 
 TOY = "study: toy\nsweep:\n  bc: [FF, cantilever]\n  slack: [0.1, 0.2]\n  F: [1, 13]\n"
@@ -103,15 +110,6 @@ def test_readers_reject_foreign_files(tmp_path):
 
 
 # --------------------------------------------------------------------------- every failure a message
-import os
-import subprocess
-import sys
-import time
-
-from typer.testing import CliRunner
-
-from rodsweep.cli import app
-
 runner = CliRunner()
 
 
