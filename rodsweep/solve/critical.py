@@ -422,15 +422,15 @@ def fold_force(scene: Scene, base_u: np.ndarray, *, F_max: float, n_scan: int = 
     return float(fold)
 
 
-def crossing_force(scene: Scene, base_u: np.ndarray, *, F_guess: float,
-                   xtol: float = 1e-10) -> float:
+def crossing_force(scene: Scene, base_u: np.ndarray, *, F_guess: float, rel: float = 0.02,
+                   xtol: float = 1e-8) -> float:
     """F (N/m) where the rightmost eigenvalue of the static state (continued from ``base_u``)
-    crosses the imaginary axis, searched by Brent's method in a bracket around ``F_guess``
-    (+-2 %, widened 2x up to 4 times);
+    crosses the imaginary axis, searched by Brent's method to ``xtol`` (relative) in a bracket
+    ``F_guess (1 +- rel)``, widened 4x until it straddles the crossing (at most +-30 %);
     NaN when no sign change is found."""
     T = scene.rod.time_scale
     cache = {}
-    branch = static_branch(scene, base_u, F_max=1.4 * F_guess, stop_at_fold=True)
+    branch = static_branch(scene, base_u, F_max=1.35 * F_guess, stop_at_fold=True)
 
     def rate(F):
         if F not in cache:
@@ -439,9 +439,10 @@ def crossing_force(scene: Scene, base_u: np.ndarray, *, F_guess: float,
                         if u is not None else 1.0)
         return cache[F]
 
-    for k in range(5):
-        d = 0.02 * 2 ** k
-        a, b = F_guess * (1 - d), F_guess * (1 + d)
+    d = rel
+    while d < 0.3 * 4:
+        a, b = F_guess * (1 - min(d, 0.3)), F_guess * (1 + min(d, 0.3))
+        d *= 4
         if rate(a) < 0 < rate(b):
             return float(brentq(rate, a, b, xtol=xtol * F_guess, rtol=1e-14))
     return float("nan")

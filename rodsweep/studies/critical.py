@@ -48,7 +48,7 @@ COLUMNS = (
 
 
 #: measured bias of unrefined linear F_cr at N = 50 (docs/accuracy.md, Richardson references)
-_BIAS_N50 = {"cantilever": "-0.2 %", "FF": "-0.5 to -0.8 %", "PF": "-0.3 to -0.5 %"}
+_BIAS_N50 = {"cantilever": "-0.14 to -0.20 %", "FF": "-0.74 to -0.77 %", "PF": "-0.44 to -0.46 %"}
 
 
 def run_point(point: dict, study: StudyFile) -> dict:
@@ -62,7 +62,7 @@ def run_point(point: dict, study: StudyFile) -> dict:
     row = {"E_B0": eq.summary()["E_B"], "F_searched": force.F_max,
            "linear_drag": int(scene.drag == "stokes")}
     if point["method"] == "linear":
-        on = linear_onset(scene, eq.u, F_max=force.F_max, rtol=1e-9 if refine else 1e-5)
+        on = linear_onset(scene, eq.u, F_max=force.F_max)
         row.update(F_cr=on.F, F_cr_lo=on.F_lo, F_cr_hi=on.F_hi, onset=on.kind,
                    omega_onset=on.omega, n_runs=on.evaluations, F_searched=on.F_searched,
                    protocol="linear")
@@ -88,13 +88,17 @@ def _refine_linear(scene, on, N, F_max) -> dict:
     if on.kind not in ("fold", "hopf", "divergence"):
         return {"accuracy": f"no onset to refine ({on.kind})"}
 
-    def at(n):
-        u = base_state(scene, n).u
-        return (fold_force(scene, u, F_max=F_max) if on.kind == "fold"
-                else crossing_force(scene, u, F_guess=on.F))
-
-    r = richardson(at(max(N // 2, 4)), on.F, at(2 * N))
-    return {"F_cr": r.value, "F_cr_err": r.err, "F_cr_coarse": on.F, "F_cr_fine": r.levels[2],
+    n_half = max(N // 2, 4)
+    if on.kind == "fold":      # the same continuation and fit as the N result
+        F_half, F_N = fold_force(scene, base_state(scene, n_half).u, F_max=F_max), on.F
+        F_2N = fold_force(scene, base_state(scene, 2 * N).u, F_max=F_max)
+    else:                      # Brent on the rightmost eigenvalue, bracketed from below
+        F_half = crossing_force(scene, base_state(scene, n_half).u, F_guess=on.F)
+        F_N = crossing_force(scene, base_state(scene, N).u, F_guess=on.F, rel=1e-4)
+        F_2N = crossing_force(scene, base_state(scene, 2 * N).u, rel=1e-4,
+                              F_guess=F_N + (F_N - F_half) / 4)   # order-2 prediction
+    r = richardson(F_half, F_N, F_2N)
+    return {"F_cr": r.value, "F_cr_err": r.err, "F_cr_coarse": F_N, "F_cr_fine": F_2N,
             "F_cr_lo": r.value - r.err, "F_cr_hi": r.value + r.err, "order": r.order,
             "accuracy": f"richardson N = {max(N // 2, 4)}/{N}/{2 * N}, measured order "
                         f"{r.order:.2f}, err {r.err / r.value:.1e} rel"}
