@@ -9,6 +9,6 @@ sweep:
   slack: 0.3
   drag: morrison
   method: bisection
-force: {bracket: [0.5, 40.0], rtol: 0.005, F_max: 60.0, downward: true}
+force: {bracket: [0.5, 40.0], rtol: 0.005, F_max: 60.0, downward: true, start: [rest, static]}
 solver: {n_elements: 50, dt: 0.01, t_end: 40.0, t_max: 320.0}
 output: {path: fig5a-hysteresis.h5}
