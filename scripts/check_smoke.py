@@ -18,6 +18,7 @@ def main(critical: str, frequency: str) -> int:
         tol = 0.01 if t["method"][i] == "linear" else 0.025
         got = t["F_cr_norm"][i]
         ok = t["status"][i] == "done" and t["onset"][i] == "hopf" and abs(got / ref - 1) < tol
+        ok = ok and bool(t["accuracy"][i])     # every F_cr says how accurate it is
         print(f"critical {t['drag'][i]:7s} {t['method'][i]:9s} F_cr L^3/EI = {got:8.3f} "
               f"(literature {ref}) {'ok' if ok else 'FAIL'}")
         problems += [] if ok else [f"critical row {i}"]
