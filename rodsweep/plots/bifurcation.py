@@ -38,12 +38,14 @@ def bifurcation_figure(table: dict, arrays: dict[str, dict]):
         ax, axT = axes[0, col], axes[1, col]
         F, amp, T = (np.asarray(a[k], float) for k in ("F", "amplitude", "period_s"))
         code = np.asarray(a["stable"]).astype(int)
-        stable = code == 1
-        for lo, hi, st in _segments(stable):
-            sl = slice(max(lo - 1, 0) if not st else lo, min(hi + 1, len(F)) if not st else hi)
-            kw = dict(color="C0", ls="-" if st else "--", lw=1.6)
-            ax.plot(F[sl], amp[sl], **kw, label="stable cycles" if st else "unstable cycles")
-            axT.plot(F[sl], T[sl], **kw)
+        for kind in (1, 0):      # stable solid, unstable dashed; undetermined: markers only
+            for lo, hi, on in _segments(code == kind):
+                if not on:
+                    continue
+                sl = slice(lo, hi) if kind == 1 else slice(max(lo - 1, 0), min(hi + 1, len(F)))
+                kw = dict(color="C0", ls="-" if kind == 1 else "--", lw=1.6)
+                ax.plot(F[sl], amp[sl], **kw, label="stable cycles" if kind == 1 else "unstable cycles")
+                axT.plot(F[sl], T[sl], **kw)
         und = code == -1
         if und.any():
             ax.plot(F[und], amp[und], "x", color="0.5", ms=4, label="stability undetermined")
