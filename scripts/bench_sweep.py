@@ -32,6 +32,7 @@ import time
 from pathlib import Path
 
 import h5py
+import numpy as np
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
 from _common import ROOT, loglog_slope, provenance, write_json  # noqa: E402
@@ -56,6 +57,31 @@ def baseline() -> float:
     t0 = time.perf_counter()
     integrate(sc, rest_state(u0), solver=Solver(n_elements=50), t_end=20.0, save_dt=0.05)
     return time.perf_counter() - t0
+
+
+def _spin(n: int = 5_000_000) -> None:
+    s = 0
+    for i in range(n):
+        s += i
+
+
+def capacity(repeat: int = 3) -> dict:
+    """How much parallelism the machine gives right now: wall of one CPU-bound process against
+    two at once (each the same pure-Python loop). ``capacity`` = 2 T(1) / T(2): 2 on two idle
+    cores, 1 when the machine gives us one core's worth. An -j 2 speed-up cannot exceed it."""
+    from multiprocessing import Process
+    t = {1: [], 2: []}
+    for _ in range(repeat):
+        for k in (1, 2):
+            ps = [Process(target=_spin) for _ in range(k)]
+            t0 = time.perf_counter()
+            for q in ps:
+                q.start()
+            for q in ps:
+                q.join()
+            t[k].append(time.perf_counter() - t0)
+    one, two = statistics.median(t[1]), statistics.median(t[2])
+    return {"one_process_s": one, "two_processes_s": two, "capacity": 2 * one / two}
 
 
 def cli_run(cfg: Path, jobs: int, cache_dir: Path, backend: str = "loky") -> dict:
@@ -128,9 +154,10 @@ print(json.dumps({"fresh_pool_s": t1 - t0, "reused_pool_s": time.perf_counter() 
 def scaling(cfgs, repeat: int, cache: Path, dask: bool = True) -> dict:
     out = {}
     for cfg in cfgs:
-        runs = {"j1": [], "j2": [], "dask2": [], "baseline_s": []}
+        runs = {"j1": [], "j2": [], "dask2": [], "baseline_s": [], "capacity": []}
         for _ in range(repeat):
             runs["baseline_s"].append(baseline())
+            runs["capacity"].append(capacity(1)["capacity"])
             runs["j1"].append(cli_run(cfg, 1, cache))
             runs["j2"].append(cli_run(cfg, 2, cache))
             if dask:
@@ -148,12 +175,14 @@ def scaling(cfgs, repeat: int, cache: Path, dask: bool = True) -> dict:
             "points": len(runs["j1"][0]["point_wall_s"]),
             "point_work_s_j1": work, "longest_point_s_j1": longest,
             "ideal_speedup_2_workers": work / max(longest, work / 2),
+            "median_capacity": statistics.median(runs["capacity"]),
             "median_baseline_s": statistics.median(runs["baseline_s"]),
             "j1_wall_in_baselines": med["j1"] / statistics.median(runs["baseline_s"]),
             "median_sweep_wall_s": sweep, "speedup_j2_over_j1_sweep_only": sweep["j1"] / sweep["j2"]}
         print(f"{cfg.stem}: -j1 {med['j1']:.1f} s, -j2 {med['j2']:.1f} s "
               f"(speed-up {med['j1'] / med['j2']:.2f}, ideal {out[cfg.stem]['ideal_speedup_2_workers']:.2f}), "
-              f"dask 2 workers {med['dask2']:.1f} s (efficiency {out[cfg.stem]['dask2_efficiency']:.2f})",
+              f"dask 2 workers {med['dask2']:.1f} s (efficiency {out[cfg.stem]['dask2_efficiency']:.2f}); "
+              f"machine capacity {out[cfg.stem]['median_capacity']:.2f}",
               flush=True)
     return out
 
@@ -161,11 +190,11 @@ def scaling(cfgs, repeat: int, cache: Path, dask: bool = True) -> dict:
 def worker_memory() -> dict:
     """Peak resident memory (VmHWM) of each loky worker after the smoke frequency sweep run in
     this process (workers kept alive), and of this process, MiB."""
-    from joblib.externals.loky import get_reusable_executor
+    from joblib.externals.loky import reusable_executor
     run_study(load_study(CFG / "smoke-frequency.yaml"), out=TMP / "mem.h5", jobs=2, quiet=True)
-    ex = get_reusable_executor()
+    ex = reusable_executor._executor   # the pool the sweep used, still alive
     peaks = []
-    for pid in list(getattr(ex, "_processes", {}) or {}):
+    for pid in list(getattr(ex, "_processes", None) or {}):
         try:
             for line in Path(f"/proc/{pid}/status").read_text().splitlines():
                 if line.startswith("VmHWM:"):
@@ -253,16 +282,25 @@ def growth(quick: bool) -> dict:
         t0 = time.perf_counter()
         run_study(load_study(path), out=TMP / f"g-{N}-{t}-{n}.h5", jobs=1, backend="sequential",
                   quiet=True)
-        return time.perf_counter() - t0
+        wall = time.perf_counter() - t0
+        with h5py.File(TMP / f"g-{N}-{t}-{n}.h5", "r") as f:
+            pts = f["frequency"]["wall_s"][:]
+        return wall, float(pts.sum()), float(np.median(pts[1:]))
     grids = {"N": [25, 50, 100] + ([] if quick else [200]), "t_end": [20.0, 40.0, 80.0],
              "points": [2, 4, 8]}
     out = {}
     for axis, values in grids.items():
-        walls = [sweep(v if axis == "N" else 50, v if axis == "t_end" else 40.0,
-                       v if axis == "points" else 4) for v in values]
-        out[axis] = {"values": values, "wall_s": walls, "exponent": loglog_slope(values, walls)}
-        print(f"sweep cost vs {axis}: {[round(w, 2) for w in walls]} s, exponent "
-              f"{out[axis]['exponent']:.2f}", flush=True)
+        r = [sweep(v if axis == "N" else 50, v if axis == "t_end" else 40.0,
+                   v if axis == "points" else 4) for v in values]
+        walls, pts, later = ([x[i] for x in r] for i in range(3))
+        out[axis] = {"values": values, "wall_s": walls, "exponent": loglog_slope(values, walls),
+                     "points_s": pts, "points_exponent": loglog_slope(values, pts),
+                     "later_point_s": later, "later_point_exponent": loglog_slope(values, later)}
+        print(f"sweep cost vs {axis}: wall {[round(w, 2) for w in walls]} s (exponent "
+              f"{out[axis]['exponent']:.2f}), points {[round(w, 2) for w in pts]} s (exponent "
+              f"{out[axis]['points_exponent']:.2f}), a point after the first "
+              f"{[round(w, 3) for w in later]} s (exponent {out[axis]['later_point_exponent']:.2f})",
+              flush=True)
     return out
 
 
@@ -279,6 +317,9 @@ def main(argv=None):
     warm_up()
     res = {"provenance": provenance(sys.argv), "quick": args.quick}
     res["baseline_s_start"] = baseline()
+    res["capacity_start"] = capacity()
+    print(f"machine capacity (2 T1 / T2 of a CPU-bound loop): {res['capacity_start']['capacity']:.2f}",
+          flush=True)
     res["fixed_costs"] = fixed_costs(cache)
     fc = res["fixed_costs"]
     warm = [r["wall_s"] for r in fc["quickstart_warm"]]
@@ -298,10 +339,11 @@ def main(argv=None):
     res["memory"] = worker_memory()
     print(f"peak RSS per worker {res['memory']['worker_peak_rss_mib']} MiB, parent "
           f"{res['memory']['parent_peak_rss_mib']:.0f} MiB", flush=True)
-    res["frequency_point"] = frequency_point(repeat)
+    res["frequency_point"] = frequency_point(max(repeat, 3))
     res["refine"] = refine_cost()
     res["growth"] = growth(args.quick)
     res["baseline_s_end"] = baseline()
+    res["capacity_end"] = capacity()
     res["wall_total_s"] = time.perf_counter() - t_all
     write_json("bench_sweep_quick.json" if args.quick else "bench_sweep.json", res)
     print(json.dumps({k: v for k, v in res.items() if k in ("baseline_s_start", "baseline_s_end",
