@@ -290,3 +290,21 @@ def test_refined_row_reports_its_error():
     assert row["onset"] == "fold" and row["protocol"] == "linear"
     assert row["F_cr_err"] > 0 and row["F_cr_coarse"] < row["F_cr_fine"] < row["F_cr"]
     assert 1.8 < row["order"] < 2.2 and "richardson" in row["accuracy"]
+
+
+def test_refined_bisection_row_and_both_protocols():
+    """A bisection row with refine: richardson and both protocols: F_cr extrapolated from N
+    and 2N with the propagated bracket error; F_rest and F_static both filled."""
+    settings = StudyFile(study="critical",
+                         force={"F_max": 10.0, "bracket": [2.6, 3.2], "rtol": 0.04,
+                                "start": ["rest", "static"]},
+                         solver={"n_elements": 8, "refine": "richardson", "t_max": 160.0})
+    row = run_point({"bc": "cantilever", "direction": "towards-fixed", "slack": None,
+                     "drag": "stokes", "method": "bisection"}, settings)
+    assert row["protocol"] == "rest" and row["onset"] == "hopf"
+    assert math.isfinite(row["F_rest"]) and math.isfinite(row["F_static"])
+    assert row["F_cr_coarse"] == row["F_rest"] and math.isfinite(row["F_cr_fine"])
+    assert row["F_cr"] == pytest.approx(row["F_cr_fine"] + (row["F_cr_fine"] -
+                                                            row["F_cr_coarse"]) / 3)
+    assert 0 < row["F_cr_err"] < 0.05 * row["F_cr"] and row["t_simulated"] > 0
+    assert DAMPED_F * FS == pytest.approx(row["F_cr"], rel=0.05)

@@ -25,7 +25,9 @@ COLUMNS = (
     ("F_cr_lo", "f8", "N/m", "final bracket, lower end (stable)"),
     ("F_cr_hi", "f8", "N/m", "final bracket, upper end (flapping / unstable)"),
     ("F_cr_norm", "f8", "1", "F_cr L^3 / EI"),
-    ("onset", "str", "", "hopf | fold | divergence | none | undecided"),
+    ("onset", "str", "", "linear and static bisection: hopf | fold | divergence | none | "
+                         "undecided; rest bisection (from the motion): hopf | jump | snap | none "
+                         "| undecided"),
     ("omega_onset", "f8", "rad/s", "angular frequency at onset (Hopf)"),
     ("Omega_onset", "f8", "1", "omega_onset sqrt(m L^4 / EI)"),
     ("F_searched", "f8", "N/m", "largest force searched"),
