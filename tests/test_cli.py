@@ -116,7 +116,10 @@ solver: {n_elements: 20, t_end: 20.0, t_max: 80.0}
         tables.append(store.read_table(out)[0])
     for name in ("run_id", "F_cr", "F_cr_lo", "F_cr_hi", "onset", "n_runs", "evidence"):
         assert list(tables[0][name]) == list(tables[1][name]), name
-    assert set(tables[0]["onset"]) == {"fold"}
+    linear = tables[0]["method"] == "linear"
+    assert set(tables[0]["onset"][linear]) == {"fold"}
+    # the rest-protocol bisection names the same onset by the motion it sees (solve/critical.py)
+    assert set(tables[0]["onset"][~linear]) <= {"fold", "jump"}
 
 
 def test_basestate_beyond_the_fold_is_a_failed_point_with_a_reason(tmp_path):
