@@ -576,7 +576,8 @@ def test_free_rod_conserves_energy_and_angular_momentum_to_second_order():
 def test_power_balance_second_order(bc, drag, pin):
     """E_B + E_K - E(0) = W_F - D + W_pert under follower force, drag and an out-of-plane kick
     (I1 = 0.6 I2, so the motion is not planar): the residual is ~4x smaller at dt/2 (measured
-    4.01, 4.01, 3.85, 4.07; at dt = 0.01 it is 1.8e-4, 2.1e-4, 1.1e-3, 2.3e-4 of max |W_pert|). Cantilever from the straight state, FF and PF (hinge) from slack 0.2."""
+    4.01, 4.01, 3.85, 4.07; at dt = 0.01 it is 1.8e-4, 2.1e-4, 1.1e-3, 2.3e-4 of max |W_pert|).
+    Cantilever from the straight state, FF and PF (hinge) from slack 0.2."""
     N = 16
     sc = paper_scene(bc, slack=0.2, F=(25 if bc == "cantilever" else 15) * FS, drag=drag,
                      perturbation=Perturbation(amplitude=20.0, duration=0.5))
