@@ -427,24 +427,43 @@ def crossing_force(scene: Scene, base_u: np.ndarray, *, F_guess: float, rel: flo
     """F (N/m) where the rightmost eigenvalue of the static state (continued from ``base_u``)
     crosses the imaginary axis, searched by Brent's method to ``xtol`` (relative) in a bracket
     ``F_guess (1 +- rel)``, widened 4x until it straddles the crossing (at most +-30 %);
-    NaN when no sign change is found."""
+    NaN when no sign change is found.
+
+    With linear drag the growth rate is smooth through the crossing and is the root function.
+    Without it (none, Morrison about rest) the onset is flutter by coalescence: below it every
+    eigenvalue is neutral (a flat rate, on which Brent degenerates to bisection), and the two
+    coalescing frequencies approach as sqrt(F_cr - F), the growth rate leaves as
+    sqrt(F - F_cr). The root function is then +rate^2 above and -(gap/2)^2 below (gap: the
+    smallest spacing of the six lowest frequencies), linear in F on both sides."""
     T = scene.rod.time_scale
+    tol = 1e-7 / T
+    damped = scene.drag == "stokes"
     cache = {}
     branch = static_branch(scene, base_u, F_max=1.35 * F_guess, stop_at_fold=True)
 
-    def rate(F):
+    def g(F):
         if F not in cache:
             u = state_at_force(scene, base_u, F, branch=branch)
-            cache[F] = (spectrum(scene.with_(F=F), u).growth_rate() - 1e-7 / T
-                        if u is not None else 1.0)
+            if u is None:
+                cache[F] = 1.0
+            else:
+                mu = spectrum(scene.with_(F=F), u).mu
+                r = float(mu[0].real) - tol
+                if damped:
+                    cache[F] = r
+                elif r > 0:
+                    cache[F] = (r * T) ** 2
+                else:
+                    im = np.sort(mu.imag[mu.imag > 1e-9 / T])[:6]
+                    cache[F] = -(0.5 * float(np.diff(im).min()) * T) ** 2 if len(im) > 1 else -1.0
         return cache[F]
 
     d = rel
     while d < 0.3 * 4:
         a, b = F_guess * (1 - min(d, 0.3)), F_guess * (1 + min(d, 0.3))
         d *= 4
-        if rate(a) < 0 < rate(b):
-            return float(brentq(rate, a, b, xtol=xtol * F_guess, rtol=1e-14))
+        if g(a) < 0 < g(b):
+            return float(brentq(g, a, b, xtol=xtol * F_guess, rtol=1e-14))
     return float("nan")
 
 

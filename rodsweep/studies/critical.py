@@ -64,7 +64,7 @@ def run_point(point: dict, study: StudyFile) -> dict:
     row = {"E_B0": eq.summary()["E_B"], "F_searched": force.F_max,
            "linear_drag": int(scene.drag == "stokes")}
     if point["method"] == "linear":
-        on = linear_onset(scene, eq.u, F_max=force.F_max)
+        on = linear_onset(scene, eq.u, F_max=force.F_max, rtol=1e-8 if refine else 1e-5)
         row.update(F_cr=on.F, F_cr_lo=on.F_lo, F_cr_hi=on.F_hi, onset=on.kind,
                    omega_onset=on.omega, n_runs=on.evaluations, F_searched=on.F_searched,
                    protocol="linear")
@@ -96,7 +96,7 @@ def _refine_linear(scene, on, N, F_max) -> dict:
         F_2N = fold_force(scene, base_state(scene, 2 * N).u, F_max=F_max)
     else:                      # Brent on the rightmost eigenvalue, bracketed from below
         F_half = crossing_force(scene, base_state(scene, n_half).u, F_guess=on.F)
-        F_N = crossing_force(scene, base_state(scene, N).u, F_guess=on.F, rel=1e-4)
+        F_N = on.F   # (refine: Brent to rtol 1e-8 in linear_onset)
         F_2N = crossing_force(scene, base_state(scene, 2 * N).u, rel=1e-4,
                               F_guess=F_N + (F_N - F_half) / 4)   # order-2 prediction
     r = richardson(F_half, F_N, F_2N)
