@@ -38,8 +38,9 @@ COLUMNS = (
     ("E_B0", "f8", "J", "bending energy of the F = 0 base state"),
     ("evidence", "str", "", "JSON list of the runs: F, verdict, growth rate, amplitude, time"),
     ("protocol", "str", "", "linear | rest | static: how F_cr was found (bisection: force.start)"),
-    ("F_rest", "f8", "N/m", "bisection threshold from the F = 0 base state (NaN: not asked)"),
-    ("F_static", "f8", "N/m", "bisection threshold from the static state under F (NaN: not asked)"),
+    ("F_rest", "f8", "N/m", "bisection threshold at N from the F = 0 base state (NaN: not asked)"),
+    ("F_static", "f8", "N/m", "bisection threshold at N from the static state under F (NaN: not "
+                              "asked)"),
     ("F_cr_err", "f8", "N/m", "estimated error of F_cr (refine: richardson; NaN: not refined)"),
     ("F_cr_coarse", "f8", "N/m", "F_cr at N (refined rows; F_cr itself is extrapolated)"),
     ("F_cr_fine", "f8", "N/m", "F_cr at 2N (refined rows)"),
