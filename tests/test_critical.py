@@ -20,9 +20,9 @@ DAMPED_F = 52.0                                 # Table 1 with [S] taken literal
 N = 50
 
 
-def _linear(bc, drag, slack=0.0, direction="towards-fixed", F_max=100.0):
+def _linear(bc, drag, slack=0.0, direction="towards-fixed", F_max=100.0, n=N):
     sc = paper_scene(bc, slack=slack, drag=drag, direction=direction)
-    return onset(sc, base_state(sc, N).u, F_max=F_max)
+    return onset(sc, base_state(sc, n).u, F_max=F_max)
 
 
 def _bisection(bc, drag, slack=0.0, direction="towards-fixed", F_max=100.0):
@@ -73,9 +73,11 @@ def _agree(bc, slack):
     return lin.F
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("bc", ["FF", "PF"])
 def test_methods_agree_on_prestressed_rods(bc):
-    """Fast CI version of the slack sweep: one slack per end condition."""
+    """One slack per end condition, static protocol against the fold within 2 % (the fast
+    checks to the bracket width are test_fold_protocols_fast)."""
     _agree(bc, 0.3)
 
 
@@ -87,12 +89,14 @@ def test_methods_agree_over_the_slack_range(bc):
 
 
 def test_paper_findings_fast():
-    """F_cr rises with slack, FF above PF, and (a fold) is the same for every drag law."""
-    ff = [_linear("FF", "morrison", slack=s, F_max=40.0).F for s in (0.1, 0.3, 0.5)]
-    pf = [_linear("PF", "morrison", slack=s, F_max=40.0).F for s in (0.1, 0.3, 0.5)]
+    """F_cr rises with slack, FF above PF, and (a fold) is the same for every drag law. N = 24:
+    the slack steps change F_cr by 7-8 %; the N = 24 bias (about -3 %, second order in h, of one
+    sign at every slack: docs/accuracy.md) does not reorder them."""
+    ff = [_linear("FF", "morrison", slack=s, F_max=40.0, n=24).F for s in (0.1, 0.3, 0.5)]
+    pf = [_linear("PF", "morrison", slack=s, F_max=40.0, n=24).F for s in (0.1, 0.3, 0.5)]
     assert ff[0] < ff[1] < ff[2] and pf[0] < pf[1] < pf[2]
     assert all(f > p for f, p in zip(ff, pf))
-    stokes = _linear("PF", "stokes", slack=0.3, F_max=40.0)
+    stokes = _linear("PF", "stokes", slack=0.3, F_max=40.0, n=24)
     assert stokes.F == pytest.approx(pf[1], rel=1e-6)
 
 
