@@ -48,6 +48,7 @@ def test_damped_leipholz_linear():
     assert on.F / FS == pytest.approx(DAMPED_F, rel=1e-2)
 
 
+@pytest.mark.slow   # fast version: test_cantilever_both_protocols_find_the_hopf_to_the_bracket
 @pytest.mark.parametrize("drag, ref, rel", [("none", LEIPHOLZ_F, 0.015),
                                             ("stokes", DAMPED_F, 0.02)])
 def test_bisection_against_literature(drag, ref, rel):
@@ -118,6 +119,7 @@ def test_run_point_row():
     assert row["linear_drag"] == 0 and "no drag term" in row["evidence"]
 
 
+@pytest.mark.slow   # fast version of the PF window: test_orbits.py (branch end vs time integration)
 def test_downward_sweep_hysteresis():
     """Supercritical Hopf (cantilever, [S]): flapping stops where it starts (within the step of
     the downward sweep). PF at a fold: flapping, once started, persists below the largest force
