@@ -60,6 +60,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -241,7 +242,9 @@ def _omega(t, y) -> float:
 @dataclass
 class Threshold:
     """Result of :func:`bisect_threshold` / :func:`rest_threshold` (forces in N/m).
-    ``t_simulated``: seconds integrated over all runs."""
+    ``t_simulated``: seconds integrated over all runs. ``seed``: the prediction the bracket was
+    seeded from (NaN: the wide bracket); ``seed_held``: its first two runs straddled it (the
+    seeded lower end stable, the upper end flapping)."""
 
     F_cr: float
     F_lo: float
@@ -253,34 +256,100 @@ class Threshold:
     status: str
     F_off: float = float("nan")
     F_off_lo: float = float("nan")
+    seed: float = float("nan")
+    seed_held: bool = False
 
     @property
     def t_simulated(self) -> float:
         return float(sum(r.t_integrated for r in self.runs))
 
 
-def _bisect(run, bracket, rtol, F_max):
+#: a seeded bracket [lo, hi] has width W = 2 k rtol seed, k = SEED_K / (1 + (4 SEED_AT - 1) rtol),
+#: with the seed at SEED_AT of the way up: lo = seed - SEED_AT W. Halved twice, W becomes W / 4,
+#: which meets the stopping rule (width <= rtol hi) for every final hi >= lo + W / 4 when
+#: k <= 2 / (1 + (4 SEED_AT - 1) rtol); SEED_K = 1.9 keeps a 5 % margin. A seed that holds thus
+#: costs 4 runs: 2 ends + 2 midpoints (k = 1.5 needs the same two midpoints: one halving leaves
+#: W / 2 > rtol hi; the wider bracket costs nothing more and tolerates a worse prediction).
+SEED_K = 1.9
+#: where the seed sits in its bracket: not at a midpoint (1/2, then 1/4 or 3/4). At the
+#: predicted onset itself the growth rate is zero and a run cannot decide: the undamped
+#: cantilever at N = 50 ran 320 s there for "undecided". 5/8 leaves more room below (the rest
+#: threshold at a fold lies below the fold) than above (the 2N level lies above the N one).
+SEED_AT = 0.625
+
+
+class _Search(NamedTuple):
+    lo: float
+    hi: float
+    ev_lo: RunEvidence | None
+    ev_hi: RunEvidence | None   # None when nothing flapped
+    status: str
+    message: str                # "" (a bracket), "none", or why there is no bracket
+    seed: float = float("nan")  # the seed used (NaN: the wide start)
+    seed_held: bool = False
+
+
+def _bisect(run, bracket, rtol, F_max, seed=None) -> _Search:
     """Bisection on F over classified runs ``run(F) -> RunEvidence`` (see bisect_threshold).
-    Returns (lo, hi, ev_lo, ev_hi, status, message); ev_hi None when nothing flapped."""
-    lo, hi = float(bracket[0]), float(min(bracket[1], F_max))
+
+    Without ``seed``: the wide start, ``bracket`` halved downwards (to bracket[0]/64) while its
+    lower end flaps and doubled upwards (to F_max) while its upper end is stable. With a
+    predicted threshold ``seed``: the start [seed - 5/8 W, seed + 3/8 W], W = 2 k rtol seed with
+    k ~ 1.9 (SEED_K, SEED_AT), moved while its ends agree by steps W, 2W, 4W, ... within the
+    same limits. Then the same halving on the verified bracket to width <= rtol hi. A seed that
+    is not a force in (0, F_max) is ignored (the wide start)."""
+    floor = bracket[0] / 64
+    if seed is not None and not (math.isfinite(seed) and 0 < seed < F_max):
+        seed = None
+    used = float("nan") if seed is None else float(seed)
+    if seed is None:
+        lo, hi = float(bracket[0]), float(min(bracket[1], F_max))
+
+        def lower(x, _j):
+            return x / 2
+
+        def higher(x, _j):
+            return min(2 * x, F_max)
+    else:
+        W = 2 * SEED_K / (1 + (4 * SEED_AT - 1) * rtol) * rtol * seed
+        lo, hi = max(seed - SEED_AT * W, floor), min(seed + (1 - SEED_AT) * W, F_max)
+
+        def lower(x, j):
+            return max(x - 2 ** j * W, floor)
+
+        def higher(x, j):
+            return min(x + 2 ** j * W, F_max)
     ev_lo, ev_hi = run(lo), None
-    while ev_lo.verdict == "flapping" and lo > bracket[0] / 64:
+    j = 0
+    while ev_lo.verdict == "flapping" and lo > floor:
         hi, ev_hi = lo, ev_lo
-        lo /= 2
+        lo, j = lower(lo, j), j + 1
         ev_lo = run(lo)
     if ev_lo.verdict == "flapping":
-        return 0.0, lo, None, ev_lo, "undecided", "flapping already at the smallest force tried"
+        return _Search(0.0, lo, None, ev_lo, "undecided",
+                       "flapping already at the smallest force tried", used)
     if ev_hi is None:
         ev_hi = run(hi)
+    # the seed held: its own two ends disagreed (lower stable, upper flapping)
+    held = seed is not None and j == 0 and (ev_lo.verdict, ev_hi.verdict) == ("stable", "flapping")
+    j = 0
     while ev_hi.verdict == "stable" and hi < F_max:
         lo, ev_lo = hi, ev_hi
-        hi = min(2 * hi, F_max)
+        hi, j = higher(hi, j), j + 1
         ev_hi = run(hi)
     if ev_hi.verdict == "stable":
-        return hi, float("nan"), ev_hi, None, "ok", "none"
+        return _Search(hi, float("nan"), ev_hi, None, "ok", "none", used)
     status = "ok"
     if ev_hi.verdict != "flapping" or ev_lo.verdict != "stable":
         status = "undecided"
+    lo, hi, ev_lo, ev_hi, status = _halve(run, lo, hi, ev_lo, ev_hi, status, rtol)
+    return _Search(lo, hi, ev_lo, ev_hi, status, "", used, held)
+
+
+def _halve(run, lo, hi, ev_lo, ev_hi, status, rtol):
+    """Halve the verified bracket [lo (stable), hi (flapping)] to hi - lo <= rtol hi. When the
+    run at a midpoint is undecided, the point a quarter of the way up is tried instead; a
+    second undecided run stops with status "undecided"."""
     while status == "ok" and hi - lo > rtol * hi:
         mid = 0.5 * (lo + hi)
         ev = run(mid)
@@ -294,19 +363,21 @@ def _bisect(run, bracket, rtol, F_max):
             lo, ev_lo = mid, ev
         else:
             status = "undecided"
-    return lo, hi, ev_lo, ev_hi, status, ""
+    return lo, hi, ev_lo, ev_hi, status
 
 
 def bisect_threshold(scene: Scene, base_u: np.ndarray, *, solver: Solver, bracket: tuple,
                      rtol: float, F_max: float, t_end: float, t_max: float, save_dt: float,
-                     downward: bool = False) -> Threshold:
+                     downward: bool = False, seed: float | None = None) -> Threshold:
     """The ``static`` protocol: F_cr by bisection on F over classified time integrations, each
     started from the static state under F on the continued branch (see the module docstring),
     expanding ``bracket`` when it does not straddle the threshold (down by halves to
-    bracket[0]/64, up by doubling to F_max). When the run at a midpoint is undecided, the point
-    a quarter of the way up is tried instead; a second undecided run stops the bisection with
-    status "undecided" and the bracket so far (every run, undecided ones included, is kept as
-    evidence)."""
+    bracket[0]/64, up by doubling to F_max). With ``seed`` (a predicted threshold, N/m) the
+    search starts instead at a bracket about 3.8 rtol wide around it and moves that bracket by
+    doubling steps until its ends disagree (:func:`_bisect`): 4 runs when the prediction holds. When the
+    run at a midpoint is undecided, the point a quarter of the way up is tried instead; a second
+    undecided run stops the bisection with status "undecided" and the bracket so far (every
+    run, undecided ones included, is kept as evidence)."""
     branch = static_branch(scene, base_u, F_max=F_max, stop_at_fold=True)
     near = None
     if branch.folds:
@@ -327,23 +398,24 @@ def bisect_threshold(scene: Scene, base_u: np.ndarray, *, solver: Solver, bracke
         runs.append(ev)
         return ev
 
-    lo, hi, ev_lo, ev_hi, status, msg = _bisect(run, bracket, rtol, F_max)
-    if msg:
-        return _no_threshold(lo, hi, F_max, runs, msg)
-    kind = "undecided" if status != "ok" else (
-        "fold" if ev_hi.start.startswith("base-at-F0") and ev_lo.start == "base-under-F"
+    r = _bisect(run, bracket, rtol, F_max, seed)
+    if r.message:
+        return _no_threshold(r, F_max, runs)
+    kind = "undecided" if r.status != "ok" else (
+        "fold" if r.ev_hi.start.startswith("base-at-F0") and r.ev_lo.start == "base-under-F"
         else "hopf")
-    return _finish(scene, lo, hi, ev_hi, kind, status, F_max, runs, downward,
+    return _finish(scene, r, kind, F_max, runs, downward,
                    solver=solver, t_end=t_end, t_max=t_max, save_dt=save_dt)
 
 
 def rest_threshold(scene: Scene, base_u: np.ndarray, *, solver: Solver, bracket: tuple,
                    rtol: float, F_max: float, t_end: float, t_max: float, save_dt: float,
-                   ramp: float, downward: bool) -> Threshold:
-    """The ``rest`` protocol (the paper's): the bisection of :func:`bisect_threshold`, every run
-    starting from the F = 0 base state ``base_u`` at rest with the follower force switched on at
-    t = 0 (``ramp`` = 0) or ramped over ``ramp`` s. Verdicts and the onset kind come from each
-    run's own motion (module docstring); no continuation is computed."""
+                   ramp: float, downward: bool, seed: float | None = None) -> Threshold:
+    """The ``rest`` protocol (the paper's): the bisection of :func:`bisect_threshold` (wide or
+    ``seed``-ed start), every run starting from the F = 0 base state ``base_u`` at rest with the
+    follower force switched on at t = 0 (``ramp`` = 0) or ramped over ``ramp`` s. Verdicts and
+    the onset kind come from each run's own motion (module docstring); no continuation is
+    computed (a seed from the linear method is the caller's choice)."""
     runs: list[RunEvidence] = []
 
     def run(F):
@@ -353,31 +425,34 @@ def rest_threshold(scene: Scene, base_u: np.ndarray, *, solver: Solver, bracket:
         runs.append(ev)
         return ev
 
-    lo, hi, ev_lo, ev_hi, status, msg = _bisect(run, bracket, rtol, F_max)
-    if msg:
-        th = _no_threshold(lo, hi, F_max, runs, msg)
-        if msg == "none" and any(r.motion == "snap" for r in runs):
+    r = _bisect(run, bracket, rtol, F_max, seed)
+    if r.message:
+        th = _no_threshold(r, F_max, runs)
+        if r.message == "none" and any(ev.motion == "snap" for ev in runs):
             th.onset = "snap"
         return th
-    kind = "undecided" if status != "ok" else (
-        "hopf" if ev_hi.motion == "growth" else "jump")
-    return _finish(scene, lo, hi, ev_hi, kind, status, F_max, runs, downward,
+    kind = "undecided" if r.status != "ok" else (
+        "hopf" if r.ev_hi.motion == "growth" else "jump")
+    return _finish(scene, r, kind, F_max, runs, downward,
                    solver=solver, t_end=t_end, t_max=t_max, save_dt=save_dt)
 
 
-def _no_threshold(lo, hi, F_max, runs, msg):
-    if msg == "none":
-        return Threshold(float("nan"), lo, float("nan"), "none", float("nan"), F_max, runs, "ok")
-    return Threshold(float("nan"), lo, hi, "undecided", float("nan"), F_max, runs, msg)
+def _no_threshold(r: _Search, F_max, runs):
+    seeded = dict(seed=r.seed, seed_held=r.seed_held)
+    if r.message == "none":
+        return Threshold(float("nan"), r.lo, float("nan"), "none", float("nan"), F_max, runs,
+                         "ok", **seeded)
+    return Threshold(float("nan"), r.lo, r.hi, "undecided", float("nan"), F_max, runs,
+                     r.message, **seeded)
 
 
-def _finish(scene, lo, hi, ev_hi, kind, status, F_max, runs, downward, **integration):
+def _finish(scene, r: _Search, kind, F_max, runs, downward, **integration):
     # an undecided bisection reports its bracket, not a number inside it
-    F_cr = 0.5 * (lo + hi) if status == "ok" else float("nan")
-    th = Threshold(F_cr, lo, hi, kind, ev_hi.omega if kind == "hopf" else float("nan"),
-                   F_max, runs, status)
-    if downward and ev_hi.verdict == "flapping" and ev_hi.final is not None:
-        th.F_off, th.F_off_lo = _downward(scene, ev_hi, runs=runs, **integration)
+    F_cr = 0.5 * (r.lo + r.hi) if r.status == "ok" else float("nan")
+    th = Threshold(F_cr, r.lo, r.hi, kind, r.ev_hi.omega if kind == "hopf" else float("nan"),
+                   F_max, runs, r.status, seed=r.seed, seed_held=r.seed_held)
+    if downward and r.ev_hi.verdict == "flapping" and r.ev_hi.final is not None:
+        th.F_off, th.F_off_lo = _downward(scene, r.ev_hi, runs=runs, **integration)
     return th
 
 
