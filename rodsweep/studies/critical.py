@@ -47,6 +47,10 @@ COLUMNS = (
     ("order", "f8", "1", "convergence order measured from N/2, N, 2N (refined linear rows)"),
     ("accuracy", "str", "", "how accurate F_cr is: bracket, refinement, known bias"),
     ("t_simulated", "f8", "s", "simulated time over all runs of the point (bisection)"),
+    ("F_seed", "f8", "N/m", "linear onset the bracket was seeded from (force.seed: linear); "
+                            "NaN: not seeded"),
+    ("seed_held", "i8", "1", "1: the first two runs of F_cr's bisection at N straddled the "
+                             "seed; 0: they did not and the bracket moved; -1: not seeded"),
 ) + CRITICAL_COLUMNS   # the out-of-plane onset (model: auto | 3d; studies._three_d)
 
 
@@ -110,22 +114,22 @@ def _refine_linear(scene, on, N, F_max) -> dict:
 def _bisection_row(point, study, scene, eq, solver, refine) -> dict:
     force, sv = study.force, study.solver
     starts = [force.start] if isinstance(force.start, str) else list(force.start)
-    bracket = tuple(force.bracket)
+    seed = None
     if force.seed == "linear":
-        # opt-in (docs/accuracy.md): the bracket from the linear onset; the rest threshold is
-        # then no longer an independent witness of it
+        # opt-in (docs/accuracy.md): the search starts at the linear onset (4 runs when the
+        # runs confirm it); the rest threshold is then no longer an independent witness of it
         on = linear_onset(scene, eq.u, F_max=force.F_max)
-        if math.isfinite(on.F):
-            bracket = (0.85 * on.F, 1.02 * on.F)
-    common = dict(rtol=force.rtol, F_max=force.F_max, t_end=sv.t_end, t_max=sv.t_max,
-                  save_dt=study.output.save_dt, downward=force.downward)
+        seed = on.F if math.isfinite(on.F) else None
+    common = dict(bracket=tuple(force.bracket), rtol=force.rtol, F_max=force.F_max,
+                  t_end=sv.t_end, t_max=sv.t_max, save_dt=study.output.save_dt,
+                  downward=force.downward)
 
-    def threshold(start, sc, u, slv, br):
+    def threshold(start, sc, u, slv, at):
         if start == "rest":
-            return rest_threshold(sc, u, solver=slv, bracket=br, ramp=force.ramp, **common)
-        return bisect_threshold(sc, u, solver=slv, bracket=br, **common)
+            return rest_threshold(sc, u, solver=slv, ramp=force.ramp, seed=at, **common)
+        return bisect_threshold(sc, u, solver=slv, seed=at, **common)
 
-    found = {s: threshold(s, scene, eq.u, solver, bracket) for s in starts}
+    found = {s: threshold(s, scene, eq.u, solver, seed) for s in starts}
     th = found[starts[0]]
     runs = {s: [r.as_dict() for r in t.runs] for s, t in found.items()}
     row = dict(F_cr=th.F_cr, F_cr_lo=th.F_lo, F_cr_hi=th.F_hi, onset=th.onset,
@@ -135,18 +139,21 @@ def _bisection_row(point, study, scene, eq, solver, refine) -> dict:
                F_rest=found["rest"].F_cr if "rest" in found else math.nan,
                F_static=found["static"].F_cr if "static" in found else math.nan,
                n_runs=sum(len(t.runs) for t in found.values()),
-               t_simulated=sum(t.t_simulated for t in found.values()))
+               t_simulated=sum(t.t_simulated for t in found.values()),
+               F_seed=th.seed, seed_held=int(th.seed_held) if math.isfinite(th.seed) else -1)
     w = th.F_hi - th.F_lo
-    row["accuracy"] = (f"bracket +-{0.5 * w:.3g} N/m; not refined: N = {solver.n_elements} "
-                       f"discretization bias, at N = 50 {_BIAS_N50[point['bc']]} "
-                       "(docs/accuracy.md)")
+    seeded = ("" if seed is None else
+              f"; seeded from the linear onset {seed:.5g} N/m ("
+              f"{'held' if th.seed_held else 'moved by the runs'})")
+    row["accuracy"] = (f"bracket +-{0.5 * w:.3g} N/m{seeded}; not refined: N = "
+                       f"{solver.n_elements} discretization bias, at N = 50 "
+                       f"{_BIAS_N50[point['bc']]} (docs/accuracy.md)")
     if refine and th.status == "ok" and math.isfinite(th.F_cr):
-        # the same protocol at 2N, its bracket seeded from the N result (+-2 %, expanded by
-        # the bisection when it does not straddle)
+        # the same protocol at 2N, seeded from the N result (the seeded search: its ends are
+        # verified at 2N and moved by the runs when they do not straddle)
         n2 = 2 * solver.n_elements
         slv2 = replace(solver, n_elements=n2)
-        th2 = threshold(starts[0], scene, base_state(scene, n2).u, slv2,
-                        (th.F_lo * 0.98, th.F_hi * 1.02))
+        th2 = threshold(starts[0], scene, base_state(scene, n2).u, slv2, th.F_cr)
         runs[starts[0] + f" N={n2}"] = [r.as_dict() for r in th2.runs]
         row["n_runs"] += len(th2.runs)
         row["t_simulated"] += th2.t_simulated
@@ -157,7 +164,8 @@ def _bisection_row(point, study, scene, eq, solver, refine) -> dict:
             row.update(F_cr=r.value, F_cr_err=err, F_cr_coarse=th.F_cr, F_cr_fine=th2.F_cr,
                        F_cr_lo=r.value - err, F_cr_hi=r.value + err,
                        accuracy=f"richardson N = {solver.n_elements}/{n2} (order 2, measured "
-                                "by the linear method); err = propagated bracket widths")
+                                "by the linear method); err = propagated bracket widths"
+                                f"{seeded}")
     row["evidence"] = json.dumps(runs[starts[0]] if len(runs) == 1 else runs)
     if th.status != "ok":
         row["_log"] = f"bisection: {th.status}"
