@@ -27,7 +27,6 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from scipy import optimize, stats
 
 #: window name -> (function of n returning the window, main-lobe half-width in bins of 1/T)
 WINDOWS = {"hann": (np.hanning, 2.0)}
@@ -169,6 +168,29 @@ def _linear_fit(x: np.ndarray, y: np.ndarray) -> tuple[float, float, float, floa
     return b, stderr, a, r2
 
 
+#: 1 / golden ratio
+_INV_PHI = (math.sqrt(5.0) - 1.0) / 2.0
+
+
+def _golden_min(fun, lo: float, hi: float, *, xatol: float) -> float:
+    """Minimum of a unimodal ``fun`` on [lo, hi] by golden-section search (Kiefer 1953): the
+    bracket shrinks by 1/phi per evaluation until it is narrower than ``xatol``; returns the
+    best point evaluated. (Written here so that no process imports scipy.optimize for it.)"""
+    a, b = float(lo), float(hi)
+    x1, x2 = b - _INV_PHI * (b - a), a + _INV_PHI * (b - a)
+    f1, f2 = fun(x1), fun(x2)
+    while b - a > xatol:
+        if f1 <= f2:
+            b, x2, f2 = x2, x1, f1
+            x1 = b - _INV_PHI * (b - a)
+            f1 = fun(x1)
+        else:
+            a, x1, f1 = x1, x2, f2
+            x2 = a + _INV_PHI * (b - a)
+            f2 = fun(x2)
+    return x1 if f1 <= f2 else x2
+
+
 def _harmonic_design(tau: np.ndarray, f: float, n_harm: int) -> np.ndarray:
     """Columns 1, tau / tau[-1], cos(2 pi k f tau), sin(2 pi k f tau) for k = 1..n_harm."""
     cols = [np.ones_like(tau), tau / tau[-1]]
@@ -304,9 +326,7 @@ def frequency_fft(t, y, *, min_cycles: float = 3.0, window: str = "hann", atol: 
     # 4: least-squares harmonic fit in f (variable projection)
     n_harm = max(1, min(MAX_HARMONICS, int(0.45 / (f_peak * dt)), (n - 4) // 4))
     bounds = (max(f_peak - 0.5 / span, 0.5 * f_peak), f_peak + 0.5 / span)
-    res = optimize.minimize_scalar(_ssr, bounds=bounds, method="bounded",
-                                   args=(tau, y, n_harm), options={"xatol": 1e-8 * f_peak})
-    f = float(res.x)
+    f = _golden_min(lambda fr: _ssr(fr, tau, y, n_harm), *bounds, xatol=1e-8 * f_peak)
     if f * span < 1.0:
         return verdict("too-few-cycles", f)
     coef, _ = _harmonic_fit(tau, y, f, n_harm)
@@ -512,7 +532,7 @@ def growth_rate(t, a, *, t_min: float | None = None) -> GrowthEstimate:
 
 def power_law_fit(x, y) -> PowerLaw:
     """Fit ``y = prefactor * x**exponent`` by least squares of ``log y = log prefactor +
-    exponent log x`` (scipy.stats.linregress); pairs with a non-finite or non-positive x or y
+    exponent log x`` (ordinary least squares); pairs with a non-finite or non-positive x or y
     are dropped. ``exponent_stderr`` is the standard error of the slope (NaN for 2 points).
     """
     x = np.asarray(x, dtype=float).ravel()
@@ -523,9 +543,8 @@ def power_law_fit(x, y) -> PowerLaw:
     n = int(np.count_nonzero(ok))
     if n < 2 or np.ptp(x[ok]) == 0.0:
         return PowerLaw(math.nan, math.nan, math.nan, n)
-    fit = stats.linregress(np.log(x[ok]), np.log(y[ok]))
-    stderr = float(fit.stderr) if n > 2 else math.nan
-    return PowerLaw(float(fit.slope), stderr, math.exp(fit.intercept), n, float(fit.rvalue**2))
+    slope, stderr, intercept, r2 = _linear_fit(np.log(x[ok]), np.log(y[ok]))
+    return PowerLaw(slope, stderr, math.exp(intercept), n, r2)
 
 
 # ------------------------------------------------------------------------------ 3D motion

@@ -31,7 +31,6 @@ from dataclasses import dataclass, replace
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse.linalg as spla
-from scipy.optimize import brentq
 
 from rodsweep.model import rod3d as R3
 from rodsweep.model.scene import Perturbation, Scene
@@ -40,6 +39,7 @@ from rodsweep.model.state import State
 from rodsweep.solve.branches import static_branch
 from rodsweep.solve.model3d import integrate3d, kw3d, lift, planar_blocks
 from rodsweep.solve.statics import BaseStateError, newton_static
+from rodsweep.solve.roots import brent_root
 
 
 @dataclass(frozen=True)
@@ -124,7 +124,7 @@ def oop_onset(scene: Scene, base_u: np.ndarray, *, F_max: float, rtol: float = 1
                                     evals), None
                 continue
             Fa, ua, Fb, ub = float(branch.F[prev]), branch.u[prev], float(branch.F[k]), branch.u[k]
-            Fc = brentq(lambda Fx, a=(Fa, ua, Fb, ub): _excess(check(Fx, _between(Fx, *a)), tol),
+            Fc = brent_root(lambda Fx, a=(Fa, ua, Fb, ub): _excess(check(Fx, _between(Fx, *a)), tol),
                         Fa, Fb, xtol=rtol * Fb, rtol=1e-12)
             # the kind from the eigenvalue that crossed: the rightmost one just past the crossing
             # (at the crossing itself the neutral modes of an undamped rod tie with it)

@@ -15,12 +15,12 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg as sla
-from scipy.optimize import brentq
 
 from rodsweep.model.scene import Scene
 from rodsweep.model.state import jacobian
 from rodsweep.solve.branches import static_branch
 from rodsweep.solve.statics import newton_static
+from rodsweep.solve.roots import brent_root
 
 
 @dataclass(frozen=True)
@@ -134,7 +134,7 @@ def onset(scene: Scene, base_u: np.ndarray, *, F_max: float, rtol: float = 1e-5,
             t = (Fx - Fa) / (Fb - Fa)
             val, _ = rate_at(Fx, (1 - t) * ua + t * ub)
             return val if val is not None else 1.0
-        Fc = brentq(g, Fa, Fb, xtol=rtol * Fb, rtol=1e-12)
+        Fc = brent_root(g, Fa, Fb, xtol=rtol * Fb, rtol=1e-12)
         t = (Fc - Fa) / (Fb - Fa)
         _, spc = rate_at(Fc, (1 - t) * ua + t * ub)
         mu = spc.rightmost if spc is not None else complex(np.nan, np.nan)
