@@ -329,7 +329,7 @@ def initial_acceleration(u, v, t, p, c, R, B, acc):
     constraints: solves [M G^T; G 0] [acc; n] = [f; -Gdot v] (one linear solve). Returns status."""
     n = u.shape[0]
     acc[:] = 0.0
-    assemble(u, v, acc, t, p, c, 0.0, 0.0, 1.0, 1, R, B)
+    assemble(u, v, acc, t, p, c, 0.0, 0.0, 1.0, np.int64(1), R, B)
     for k in range(n):
         R[k] = -R[k]
     st = band_solve(B, R, n)
@@ -432,7 +432,7 @@ def step(u, v, a, acc, t, dt, p, c, rho_inf, tol, max_it, R, B):
     caa = (1.0 - am) / ((1.0 - af) * beta * dt * dt)
     t1 = t + dt
     for it in range(1, max_it + 1):
-        assemble(u, v, acc, t1, p, c, 1.0, cvv, caa, 0, R, B)
+        assemble(u, v, acc, t1, p, c, 1.0, cvv, caa, np.int64(0), R, B)
         for k in range(n):
             R[k] = -R[k]
         st = band_solve(B, R, n)
@@ -534,7 +534,7 @@ def run(dyn, model, t0, dt, n_steps, save_every, rec):
     powers(u, v, t, p, c, pw0)
     k_save = 0
     if save_every > 0:
-        _save(0, t, dyn, p, c, rec, e2)
+        _save(np.int64(0), t, dyn, p, c, rec, e2)
         k_save = 1
     for s in range(n_steps):
         su[:] = u
@@ -774,7 +774,7 @@ def orbit_run(dyn, model, dt, n_steps, tape):
     qp = np.empty(n)
     stats = tape.stats
     stats[:] = 0
-    assemble(u, v, acc, 0.0, p, c, 0.0, 0.0, 1.0, 0, R, tape.MB)
+    assemble(u, v, acc, 0.0, p, c, 0.0, 0.0, 1.0, np.int64(0), R, tape.MB)
     t = 0.0
     for s in range(n_steps):
         tape.Z[s, 0, :] = u
@@ -795,12 +795,12 @@ def orbit_run(dyn, model, dt, n_steps, tape):
         for k in range(n):
             tape.DQ[s, k] = u[k] - qp[k] if is_q(k) else 0.0
         t += dt
-        assemble(u, v, acc, t, p, c, 1.0, cvv, caa, 0, R, tape.LU[s])
+        assemble(u, v, acc, t, p, c, 1.0, cvv, caa, np.int64(0), R, tape.LU[s])
         st = band_factor(tape.LU[s], tape.PIV[s], n)
         if st != OK:
             stats[0] = st
             return
-        assemble(u, v, acc, t, p, c, 0.0, 1.0, 0.0, 0, R, tape.CB[s])
+        assemble(u, v, acc, t, p, c, 0.0, 1.0, 0.0, np.int64(0), R, tape.CB[s])
         follower_dR(u, p, c, tape.FD[s])
         if c[C_BC0] != BC_FREE:
             v[0] = 0.0

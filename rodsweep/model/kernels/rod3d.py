@@ -605,7 +605,7 @@ def initial_acceleration(u, v, t, p, c, R, B, acc):
     acceleration-level system. Returns status."""
     n = u.shape[0]
     acc[:] = 0.0
-    assemble(u, v, acc, t, p, c, 0.0, 0.0, 1.0, 1, R, B)
+    assemble(u, v, acc, t, p, c, 0.0, 0.0, 1.0, np.int64(1), R, B)
     for k in range(n):
         R[k] = -R[k]
     st = band_solve(B, R, n)
@@ -778,7 +778,7 @@ def step(u, v, a, acc, t, dt, p, c, rho_inf, tol, max_it, R, B):
     caa = (1.0 - am) / ((1.0 - af) * beta * dt * dt)
     t1 = t + dt
     for it in range(1, max_it + 1):
-        assemble(u, v, acc, t1, p, c, 1.0, cvv, caa, 0, R, B)
+        assemble(u, v, acc, t1, p, c, 1.0, cvv, caa, np.int64(0), R, B)
         for k in range(n):
             R[k] = -R[k]
         st = band_solve(B, R, n)
@@ -878,7 +878,7 @@ def run(dyn, model, t0, dt, n_steps, save_every, rec):
     powers(u, v, t, p, c, pw0)
     k_save = 0
     if save_every > 0:
-        _save(0, t, dyn, p, c, rec, e2)
+        _save(np.int64(0), t, dyn, p, c, rec, e2)
         k_save = 1
     for s in range(n_steps):
         su[:] = u
