@@ -43,6 +43,7 @@ app = typer.Typer(no_args_is_help=True, rich_markup_mode=None,
 
 
 class Backend(str, Enum):
+    auto = "auto"
     loky = "loky"
     dask = "dask"
     sequential = "sequential"
@@ -62,7 +63,8 @@ JobsOpt = Annotated[int, typer.Option("--jobs", "-j", envvar="RODSWEEP_JOBS", me
                                       help="Parallel workers (-1 = all cores).",
                                       rich_help_panel="Parallelism")]
 BackendOpt = Annotated[Backend, typer.Option(
-    "--backend", help="loky: local processes; dask: a Dask cluster; sequential: in-process.",
+    "--backend", help="auto: loky, or in-process when the estimated work would not pay for "
+    "starting workers; loky: local processes; dask: a Dask cluster; sequential: in-process.",
     rich_help_panel="Parallelism")]
 SchedulerOpt = Annotated[Optional[str], typer.Option(
     "--scheduler", help="Address of an existing Dask scheduler, e.g. tcp://head:8786 (with "
@@ -170,7 +172,7 @@ def _run(expected: str | None, config: Path, out, jobs, backend, scheduler, resu
 
 def _study_command(name: str):
     def command(config: ConfigArg, out: OutOpt = None, jobs: JobsOpt = 2,
-                backend: BackendOpt = Backend.loky, scheduler: SchedulerOpt = None,
+                backend: BackendOpt = Backend.auto, scheduler: SchedulerOpt = None,
                 resume: ResumeOpt = False, quiet: QuietOpt = False, dry_run: DryRunOpt = False,
                 allow_large: AllowLargeOpt = False, force: ForceOpt = False,
                 strict: StrictOpt = False):
@@ -189,7 +191,7 @@ for _name in studies.names():
 @app.command(cls=_Command,
              epilog="Example: rodsweep run my-study.yaml --backend dask --scheduler tcp://head:8786")
 def run(config: ConfigArg, out: OutOpt = None, jobs: JobsOpt = 2,
-        backend: BackendOpt = Backend.loky, scheduler: SchedulerOpt = None,
+        backend: BackendOpt = Backend.auto, scheduler: SchedulerOpt = None,
         resume: ResumeOpt = False, quiet: QuietOpt = False, dry_run: DryRunOpt = False,
         allow_large: AllowLargeOpt = False, force: ForceOpt = False, strict: StrictOpt = False):
     """Run whichever study the file names in 'study:'."""

@@ -57,8 +57,20 @@ STATIC_POINT_S = 0.2
 #: seconds a parallel worker needs before its first point (imports, loading numba's cache;
 #: measured 5-15 s per loky worker on the shared 2-core machine at load average 11)
 WORKER_START_S = 5.0
-#: first-run numba compilation of the kernels (measured 27-34 s on the 2-core machine)
-COMPILE_S = 30
+#: a sweep whose estimated work is below this many seconds per worker that would start runs in
+#: the parent process under ``--backend auto`` (rodsweep.sweep.in_process): a worker's start-up
+#: (imports, loading the kernels) costs about this much, so workers would not pay for themselves
+IN_PROCESS_S = 1.5
+#: first-run numba compilation, seconds, of the parts a warm-up compiles (WarmUp.parts: statics,
+#: +dynamics, +3d); measured on the idle 2-core machine (docs/performance.md section 6.1)
+COMPILE_PARTS_S = {"statics": 3, "dynamics": 12, "3d": 30}
+#: the largest of them (kept for the estimate's wording)
+COMPILE_S = sum(COMPILE_PARTS_S.values())
+
+
+def compile_s(parts: str) -> int:
+    """Estimated first-run compile time of a warm-up of ``parts`` ("statics+dynamics+3d")."""
+    return sum(COMPILE_PARTS_S.get(p, 0) for p in parts.split("+"))
 
 # ---------------------------------------------------------------- study files (YAML)
 #: nodes of a study file after alias expansion ("billion laughs" guard) and nesting depth

@@ -33,6 +33,7 @@ import time
 import warnings
 from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -50,7 +51,7 @@ from rodsweep.config import Study
 from rodsweep.schema import StudyFile
 from rodsweep.store import StoreError, SweepWriter
 
-BACKENDS = ("loky", "dask", "sequential")
+BACKENDS = ("auto", "loky", "dask", "sequential")
 #: the quality column the sweep adds to studies that declare none
 QUALITY_COLUMN = studies.Column("quality", "str", "", "ok, or why the numerical evidence is poor")
 #: quality values that count as "ok" (the frequency study's own column says "periodic")
@@ -184,24 +185,6 @@ class _Signals:
 
 
 # --------------------------------------------------------------------------- workers and backends
-def _run_one(idx: int, run_point: str, point: dict, model: StudyFile):
-    """Worker side: run one point; never raises an Exception. Returns (idx, row, arrays)."""
-    t0 = time.perf_counter()
-    arrays = None
-    try:
-        out = studies.resolve(run_point)(dict(point), model)
-        if not isinstance(out, dict):
-            raise TypeError(f"run_point returned {type(out).__name__}, expected a dict")
-        out = dict(out)
-        arrays = {k: np.asarray(v) for k, v in (out.pop("_arrays", None) or {}).items()}
-        row = {**out, "status": "done", "message": ""}
-    except Exception as exc:  # noqa: BLE001 - a failing point is a recorded status, by design
-        row = {"status": "failed", "message": f"{type(exc).__name__}: {exc}"}
-        arrays = None
-    row["wall_s"] = time.perf_counter() - t0
-    return idx, row, arrays
-
-
 def n_workers(jobs: int) -> int:
     """``jobs`` with -1 meaning all cores; SweepError for 0 or < -1."""
     if jobs == -1:
@@ -235,7 +218,7 @@ def connect_timeout() -> float:
 def _backend(backend: str, jobs: int, scheduler: str | None):
     """Connect the backend (before any file is touched) and yield ``warm_workers(warm_up)``, a
     function that warms every worker once the parent has filled numba's cache."""
-    if backend == "sequential":
+    if backend in ("sequential", "auto"):   # (auto: the caller has chosen in-process)
         with parallel_config(backend="sequential"):
             yield lambda warm_up: None
     elif backend == "loky":
@@ -272,23 +255,62 @@ def shutdown_workers() -> None:
         get_reusable_executor().shutdown(wait=True, kill_workers=True)
 
 
-def kernels_cold() -> bool:
-    """Whether numba's cache holds no compiled rod kernel yet (the first run compiles): looks
-    for rod2d's index files next to the source, in ``NUMBA_CACHE_DIR`` (numba >= 0.60 names the
-    folder ``kernels_<hash of the path>``) and in the user-wide cache, newer than the source."""
-    src = Path(rodsweep.__file__).resolve().parent / "model" / "kernels" / "rod2d.py"
-    pattern = "rod2d.assemble-*.nbi"
+def kernels_cold(parts: str = "statics+dynamics") -> bool:
+    """Whether numba's cache lacks a kernel that a warm-up of ``parts`` (:class:`WarmUp.parts
+    <rodsweep.solve.integrate.WarmUp>`: ``statics``, ``+dynamics``, ``+3d``) compiles, i.e.
+    whether this run will compile: looks for the kernels' index files next to the source, in
+    ``NUMBA_CACHE_DIR`` (numba >= 0.60 names the folder ``kernels_<hash of the path>``) and in
+    the user-wide cache, newer than their source."""
+    kernels = Path(rodsweep.__file__).resolve().parent / "model" / "kernels"
+    wanted = [("rod2d", "assemble")]
+    if "dynamics" in parts:
+        wanted.append(("rod2d", "run"))
+    if "3d" in parts:
+        wanted += [("rod3d", "assemble"), ("rod3d", "run")]
     custom = os.environ.get("NUMBA_CACHE_DIR")   # when set, numba looks nowhere else
-    found = [] if custom else list((src.parent / "__pycache__").glob(pattern))
-    for root in [custom] if custom else [str(Path.home() / ".cache" / "numba")]:
-        base = Path(root)
-        found += list(base.glob(f"{src.parent.name}_*/{pattern}"))
-        found += list((base / src.parent.relative_to(src.anchor)).glob(pattern))
-    try:
-        mtime = src.stat().st_mtime
-        return not any(p.stat().st_mtime >= mtime for p in found)
-    except OSError:
-        return True
+    roots = [Path(custom)] if custom else [Path.home() / ".cache" / "numba"]
+    for module, function in wanted:
+        src, pattern = kernels / f"{module}.py", f"{module}.{function}-*.nbi"
+        found = [] if custom else list((kernels / "__pycache__").glob(pattern))
+        for base in roots:
+            found += list(base.glob(f"{kernels.name}_*/{pattern}"))
+            found += list((base / kernels.relative_to(kernels.anchor)).glob(pattern))
+        try:
+            mtime = src.stat().st_mtime
+            if not any(p.stat().st_mtime >= mtime for p in found):
+                return True
+        except OSError:
+            return True
+    return False
+
+
+def warm_up_parts(points: list[dict], model: str) -> str:
+    """What the built-in warm-up will warm for these points (see ``integrate.warm_up``)."""
+    parts = "statics" + ("+dynamics" if any(p.get("method") != "linear" for p in points) else "")
+    return parts + ("+3d" if model != "planar" else "")
+
+
+def in_process(study: Study, backend: str, jobs: int, n_todo: int) -> str:
+    """Why the sweep runs in the parent process instead of on workers ("" when it does not).
+    Backend ``auto``: when workers cannot pay for their start-up: one point to run, or the cost
+    model's work (:meth:`rodsweep.config.Study.work`) under ``limits.IN_PROCESS_S`` per worker
+    that would start. ``loky`` with one job runs in-process too (joblib's own rule)."""
+    if backend != "auto" or jobs < 2:
+        return ""
+    if n_todo <= 1:
+        return "one point to run"
+    cpu = study.work().cpu_s
+    if cpu is not None and cpu < limits.IN_PROCESS_S * min(jobs, n_todo):
+        return (f"estimated work {cpu:.1f} s is below what {min(jobs, n_todo)} worker start-ups "
+                "would cost")
+    return ""
+
+
+def cost_order(points: list[dict], todo: list[int]) -> list[int]:
+    """``todo`` with the longest points first (bisections, then integrations, then linear
+    points), so that the last point to finish is a short one; stable within a class."""
+    rank = {"bisection": 0, None: 1, "linear": 2}
+    return sorted(todo, key=lambda i: rank.get(points[i].get("method"), 1))
 
 
 # --------------------------------------------------------------------------- progress
@@ -407,6 +429,12 @@ def run_study(study: Study, *, out: str | Path | None = None, jobs: int = 2, bac
     sig = _Signals(ignore_after=shutdown)   # the CLI's process exits next: no late tracebacks
     writer, todo, reason = None, [], None
     console.print(plan(study, jobs), highlight=False)
+    here = in_process(study, backend, jobs, len(points))
+    if backend == "auto":
+        backend = "auto" if here else "loky"
+    if here:
+        console.print(f"running in this process: {here} (--backend loky forces workers)",
+                      highlight=False)
     with ExitStack() as stack, sig, warnings.catch_warnings():
         warnings.filterwarnings("ignore", module="joblib")
         warnings.filterwarnings("ignore", message=".*leaked.*")
@@ -423,19 +451,21 @@ def run_study(study: Study, *, out: str | Path | None = None, jobs: int = 2, bac
                 console.print(f"{study.name}: {len(points) - len(todo)} points already done, "
                               f"{len(todo)} to run", highlight=False)
             if todo:
-                if spec.warm_up.startswith("rodsweep.") and kernels_cold():
-                    console.print(f"compiling kernels (first run only, up to about {limits.COMPILE_S} s; "
-                                  "later runs load them from numba's cache)", highlight=False)
+                parts = warm_up_parts(points, study.model.model)
+                if spec.warm_up.startswith("rodsweep.") and kernels_cold(parts):
+                    console.print(f"compiling kernels ({parts}; first run only, up to about "
+                                  f"{limits.compile_s(parts)} s; later runs load them from numba's "
+                                  "cache)", highlight=False)
                 tw = time.perf_counter()   # the built-in warm-up compiles only what the points use
-                takes_points = "points" in (getattr(warm_up, "__kwdefaults__", None) or {})
-                info = warm_up(points=points) if takes_points else warm_up()
+                info = studies.call_warm_up(warm_up, points, study.model.model)
                 if getattr(info, "compiled", 0):
                     console.print(f"kernels compiled in {info.compile_s:.0f} s", highlight=False)
                 with sig.deferred():
-                    writer.set_attrs(warm_up_s=time.perf_counter() - tw,
+                    writer.set_attrs(warm_up_s=time.perf_counter() - tw, backend_used=backend
+                                     if backend != "auto" else "in-process",
                                      **(info.attrs() if hasattr(info, "attrs") else {}))
-                warm_workers(warm_up)
-                _sweep(writer, spec, study, todo, points, console, quiet, sig)
+                warm_workers(partial(studies.call_warm_up, warm_up, points, study.model.model))
+                _sweep(writer, spec, study, cost_order(points, todo), points, console, quiet, sig)
         except KeyboardInterrupt:
             sig.stop_raising()
         except BaseException as exc:
@@ -498,10 +528,17 @@ def _sweep(writer, spec, study, todo, points, console, quiet, sig):
     known = set(writer.columns) - {"run_id", *spec.point_axes, "status", "message", "wall_s"}
     with _progress(console, spec.name, len(todo), quiet) as progress:
         results = Parallel(return_as="generator_unordered", batch_size=1)(
-            delayed(_run_one)(i, spec.run_point, points[i], study.model) for i in todo)
+            delayed(studies.run_one)(i, spec.run_point, points[i], study.model, spec.warm_up,
+                                     os.getpid()) for i in todo)
+        starts: dict[int, dict] = {}
         try:
             for idx, row, arrays in results:
                 note, units = row.pop("_log", None), row.pop("_units", None)
+                start = row.pop("_start", None)
+                if start is not None:
+                    starts[start.pop("pid")] = start
+                    with sig.deferred():
+                        writer.set_attrs(**worker_start_attrs(starts))
                 unknown = sorted(set(row) - known - {"status", "message", "wall_s"})
                 if unknown and row["status"] == "done":
                     row = {"status": "failed", "wall_s": row["wall_s"],
@@ -525,6 +562,16 @@ def _sweep(writer, spec, study, todo, points, console, quiet, sig):
                     results.close()
                 except Exception:  # noqa: BLE001 - closing the generator after an interruption
                     pass
+
+
+def worker_start_attrs(starts: dict[int, dict]) -> dict:
+    """Provenance attributes of the workers' start-up (see :func:`rodsweep.studies.run_one`):
+    the number of worker processes that started, and the largest of each of their start-up
+    times (``worker_import_cpu_s``, ``worker_study_import_s``, ``worker_kernels_s``)."""
+    out = {"workers_started": len(starts)}
+    for key in ("import_cpu_s", "study_import_s", "kernels_s"):
+        out[f"worker_{key}"] = max(s[key] for s in starts.values())
+    return out
 
 
 def _fmt(value) -> str:

@@ -111,7 +111,8 @@ solver: {n_elements: 20, t_end: 20.0, t_max: 80.0}
     tables = []
     for jobs in ("1", "2"):
         out = tmp_path / f"j{jobs}.h5"
-        res = runner.invoke(app, ["critical", str(cfg), "-o", str(out), "-j", jobs, "-q"])
+        res = runner.invoke(app, ["critical", str(cfg), "-o", str(out), "-j", jobs, "-q",
+                                  "--backend", "loky"])   # workers even for a sweep this small
         assert res.exit_code == 0, res.stdout + res.stderr
         tables.append(store.read_table(out)[0])
     for name in ("run_id", "F_cr", "F_cr_lo", "F_cr_hi", "onset", "n_runs", "evidence"):

@@ -16,12 +16,13 @@ from numba.core import event as numba_event
 from numba.core.dispatcher import Dispatcher
 
 from rodsweep.model.kernels import rod2d as K
-from rodsweep.model.rod3d import State3D
+from rodsweep.model.kernels import rod3d as K3
+from rodsweep.model.rod3d import State3D, jacobian3d, straight_state3d
 from rodsweep.model.scene import Scene, paper_scene
 from rodsweep.model.solver import Solver
 from rodsweep.model.state import (State, energies, internal_forces, jacobian, kernel_arrays, layout,
                                   straight_state)
-from rodsweep.solve.model3d import integrate3d
+from rodsweep.solve.model3d import integrate3d, kw3d
 
 #: kernel status -> the Trajectory's status text
 STATUS_TEXT = {K.OK: "ok", K.NEWTON_FAILED: "newton-failed", K.NOT_FINITE: "not-finite",
@@ -192,7 +193,7 @@ class WarmUp:
 
 def _cache_counts() -> tuple[int, int]:
     hits = misses = 0
-    for f in vars(K).values():
+    for f in [*vars(K).values(), *vars(K3).values()]:
         if isinstance(f, Dispatcher):
             hits += sum(f.stats.cache_hits.values())
             misses += sum(f.stats.cache_misses.values())
@@ -214,18 +215,22 @@ def _compile_seconds(buffer) -> float:
     return total
 
 
-def warm_up(*, points=None) -> WarmUp:
-    """Compile (or load from numba's cache) the planar kernels with the production argument
-    types, in the calling process, before workers start, so that workers only load the cache.
+def warm_up(*, points=None, model: str = "planar") -> WarmUp:
+    """Compile (or load from numba's cache) the kernels a sweep will use, with the production
+    argument types, in the calling process, before workers start, so that workers only load the
+    cache.
 
-    Statics (``rod2d.assemble`` through :func:`rodsweep.model.state.jacobian`, and
-    ``rod2d.energies``) are always warmed; dynamics (``rod2d.run`` and what it calls) unless
-    ``points`` (the sweep's point dicts) are given and every one has ``method: linear``: a
-    linear-stability sweep never integrates, and compiling the integrator is most of a cold
-    warm-up."""
+    Planar statics (``rod2d.assemble`` through :func:`rodsweep.model.state.jacobian`, and
+    ``rod2d.energies``) are always warmed; planar dynamics (``rod2d.run`` and what it calls)
+    unless ``points`` (the sweep's point dicts) are given and every one has ``method: linear``:
+    a linear-stability sweep never integrates, and compiling the integrator is most of a cold
+    warm-up. ``model`` (the study's ``model`` key): anything but ``planar`` also warms the 3D
+    kernels (``rod3d.assemble`` through :func:`rodsweep.model.rod3d.jacobian3d`, and
+    ``rod3d.run``), which the out-of-plane checks and the 3D runs use."""
     t0 = time.perf_counter()
     h0, m0 = _cache_counts()
     dynamics = points is None or any(p.get("method") != "linear" for p in points)
+    three_d = model != "planar"
     sc = paper_scene("cantilever", F=0.1, drag="morrison")
     st = straight_state(sc, 4)
     with numba_event.install_recorder("numba:compile") as rec:
@@ -233,6 +238,11 @@ def warm_up(*, points=None) -> WarmUp:
         energies(sc, st.u)
         if dynamics:
             integrate(sc, st, solver=Solver(n_elements=4), t_end=0.02, save_dt=0.01)
+        if three_d:
+            s3 = straight_state3d(sc, 4)
+            jacobian3d(sc, s3.u, **kw3d(sc))
+            integrate3d(sc, s3, solver=Solver(n_elements=4), t_end=0.02, save_dt=0.01)
     h1, m1 = _cache_counts()
+    parts = "statics+dynamics" if dynamics else "statics"
     return WarmUp(time.perf_counter() - t0, _compile_seconds(rec.buffer), m1 - m0, h1 - h0,
-                  "statics+dynamics" if dynamics else "statics")
+                  parts + ("+3d" if three_d else ""))

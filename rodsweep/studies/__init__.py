@@ -31,7 +31,10 @@ from __future__ import annotations
 
 import importlib
 import os
+import time
 from dataclasses import dataclass
+
+import numpy as np
 
 KINDS = ("f8", "i8", "str")
 CATEGORICAL_AXES = ("bc", "direction", "drag", "method")
@@ -68,6 +71,62 @@ STATUS_COLUMNS = (
     Column("wall_s", "f8", "s", "wall-clock time of the point"),
 )
 RUN_ID_COLUMN = Column("run_id", "str", "", "hash of the point and the settings")
+
+
+def call_warm_up(warm_up, points: list[dict], model: str):
+    """Call a study's warm-up with what it accepts of ``points`` (the sweep's point dicts) and
+    ``model`` (the study file's ``model`` key); returns what it returns."""
+    accepts = getattr(warm_up, "__kwdefaults__", None) or {}
+    kw = {k: v for k, v in (("points", points), ("model", model)) if k in accepts}
+    return warm_up(**kw)
+
+
+#: whether this process has run a point yet (the first one measures the worker's start-up)
+_started = False
+
+
+def run_one(idx: int, run_point: str, point: dict, study, warm_up: str, parent_pid: int):
+    """Run one point (in a worker process or in the sweep's own); never raises an Exception.
+    Returns ``(idx, row, arrays)``.
+
+    This function is what a worker unpickles, so it lives in this light module: a worker imports
+    this package, the schema and the study's own modules, never the sweep, the store (h5py) or
+    the progress display (rich). The first point a worker process runs also measures its
+    start-up, returned as ``row["_start"]``: ``import_cpu_s`` (CPU seconds of the process before
+    the task: interpreter, joblib, the pickled study), ``study_import_s`` (importing the study
+    module: numpy/scipy/numba and the kernels' modules) and ``kernels_s`` (loading the compiled
+    kernels from numba's cache, by the study's warm-up)."""
+    global _started
+    t0 = time.perf_counter()
+    start = None
+    if not _started and os.getpid() != parent_pid:
+        cpu = time.process_time()
+        t1 = t0
+        try:
+            resolve(run_point)
+            t1 = time.perf_counter()
+            call_warm_up(resolve(warm_up), [point], getattr(study, "model", "planar"))
+        except Exception:  # noqa: BLE001 - the point itself will report what is wrong
+            pass
+        start = {"pid": os.getpid(), "import_cpu_s": cpu, "study_import_s": t1 - t0,
+                 "kernels_s": time.perf_counter() - t1}
+        t0 = time.perf_counter()
+    _started = True
+    arrays = None
+    try:
+        out = resolve(run_point)(dict(point), study)
+        if not isinstance(out, dict):
+            raise TypeError(f"run_point returned {type(out).__name__}, expected a dict")
+        out = dict(out)
+        arrays = {k: np.asarray(v) for k, v in (out.pop("_arrays", None) or {}).items()}
+        row = {**out, "status": "done", "message": ""}
+    except Exception as exc:  # noqa: BLE001 - a failing point is a recorded status, by design
+        row = {"status": "failed", "message": f"{type(exc).__name__}: {exc}"}
+        arrays = None
+    row["wall_s"] = time.perf_counter() - t0
+    if start is not None:
+        row["_start"] = start
+    return idx, row, arrays
 
 
 def resolve(dotted: str):
