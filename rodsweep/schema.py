@@ -140,6 +140,9 @@ class ForceModel(_Model):
     #: continued branch); a list runs each, the first gives F_cr (rodsweep.solve.critical)
     start: Union[StartName, Annotated[list[StartName], Field(min_length=1, max_length=2)]] = "rest"
     ramp: NonNeg = 0.0
+    #: bisection only: none (the wide ``bracket``) | linear (start at the point's linear onset,
+    #: a bracket ~3.8 rtol wide moved by the runs while its ends agree: 4 runs when it holds; the
+    #: search location then comes from the linear method; docs/accuracy.md)
     seed: Literal["none", "linear"] = "none"
 
     @field_validator("bracket")
