@@ -73,8 +73,9 @@ for name in names:
     t1 = time.perf_counter()
     try:
         (out / f"{name}.h5").unlink(missing_ok=True)   # fresh results, as `rodsweep run` writes
+        # auto: a study too small to pay for the workers' first tasks runs in this process
         summary = run_study(load_study(path), out=out / f"{name}.h5", jobs=jobs, quiet=True,
-                            argv=["scripts/reproduce_paper.sh", str(path)])
+                            backend="auto", argv=["scripts/reproduce_paper.sh", str(path)])
     except (ConfigError, SweepError, StoreError) as exc:
         print(f"{path}: {exc}", file=sys.stderr)
         sys.exit(2)

@@ -68,10 +68,9 @@ from rodsweep import observables as obs
 from rodsweep.model.scene import Perturbation, Scene
 from rodsweep.model.solver import Solver
 from rodsweep.model.state import rest_state
-from scipy.optimize import brentq
-
 from rodsweep.solve.branches import state_at_force, static_branch
 from rodsweep.solve.integrate import integrate
+from rodsweep.solve.roots import brent_root
 from rodsweep.solve.stability import spectrum
 
 A_BIG = 0.02
@@ -538,7 +537,7 @@ def crossing_force(scene: Scene, base_u: np.ndarray, *, F_guess: float, rel: flo
         a, b = F_guess * (1 - min(d, 0.3)), F_guess * (1 + min(d, 0.3))
         d *= 4
         if g(a) < 0 < g(b):
-            return float(brentq(g, a, b, xtol=xtol * F_guess, rtol=1e-14))
+            return float(brent_root(g, a, b, xtol=xtol * F_guess, rtol=1e-14))
     return float("nan")
 
 
