@@ -1,7 +1,11 @@
 """Static branches under follower load by pseudo-arclength continuation in F (Keller 1977,
 "Numerical solution of bifurcation and nonlinear eigenvalue problems"), which passes turning
 points and locates folds; and the static state at a given F on the branch's first segment.
-Every corrector is Newton on a bordered sparse Jacobian (:func:`rodsweep.model.state.jacobian`).
+Every corrector is Newton on the arclength-bordered Jacobian, solved by block elimination on
+the banded LU of the Jacobian (:func:`_solve_bordered`; Keller 1977, the "bordering
+algorithm"), each solution checked by its residual and re-solved with a sparse direct solver of
+the whole bordered matrix when the check fails (near a fold the banded Jacobian is close to
+singular).
 
 Points of a sweep over F share their scene's F = 0 base state and its branch in F. Within one
 process, :func:`cached_base_state` and :func:`branch_through` keep them in a small LRU keyed by
@@ -23,8 +27,9 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from rodsweep.model.kernels import rod2d as K
 from rodsweep.model.scene import Scene
-from rodsweep.model.state import force_derivative, jacobian
+from rodsweep.model.state import NO_PULSE, jacobian, kernel_arrays, n_of
 from rodsweep.solve.statics import Equilibrium, base_state, increment_error, newton_static
 
 #: scenes (with their discretization) whose base state and first-segment walk a process keeps
@@ -88,13 +93,15 @@ class _Walk:
     def __init__(self, scene, u, F, ds, tol, max_ds, ok, message=""):
         self.scene, self.tol, self.max_ds = scene, tol, max_ds
         n = u.shape[0]
+        self.system = _System(scene, n)
         self.w, self.wF = _weights(scene, n), 1.0 / scene.rod.force_scale
         self.u, self.F, self.ds = u, F, ds
         self.Fl, self.Ul, self.Tl, self.folds = [F], [u.copy()], [1.0], []
         self.ok, self.started, self.message, self.its = ok, ok, message, 0
         self.tau_u, self.tau_F = np.zeros(n), 1.0 / self.wF   # initial tangent: increasing F
         if ok:
-            self.tau_u, self.tau_F = _tangent(scene, u, F, self.tau_u, self.tau_F, self.w, self.wF)
+            self.tau_u, self.tau_F = _tangent(self.system, u, F, self.tau_u, self.tau_F, self.w,
+                                              self.wF)
             self.Tl[0] = self.tau_F
 
     @classmethod
@@ -107,7 +114,7 @@ class _Walk:
         and records a fold when dF/ds changes sign. False (and ``message``) when it stalls."""
         for _attempt in range(12):
             up, Fp = self.u + self.ds * self.tau_u, self.F + self.ds * self.tau_F
-            xu, xF, conv, its = _corrector(self.scene, up, Fp, self.tau_u, self.tau_F, self.w,
+            xu, xF, conv, its = _corrector(self.system, up, Fp, self.tau_u, self.tau_F, self.w,
                                            self.wF, self.tol)
             if conv:
                 break
@@ -116,7 +123,7 @@ class _Walk:
             self.message = f"continuation stalled near F = {self.F:.6g} N/m"
             self.ok = False
             return False
-        new_tu, new_tF = _tangent(self.scene, xu, xF, self.tau_u, self.tau_F, self.w, self.wF)
+        new_tu, new_tF = _tangent(self.system, xu, xF, self.tau_u, self.tau_F, self.w, self.wF)
         if new_tF * self.tau_F < 0 and len(self.Fl) >= 2:
             self.folds.append(_fold_location(self.Fl[-2], self.Fl[-1], xF))
         self.u, self.F, self.tau_u, self.tau_F, self.its = xu, xF, new_tu, new_tF, its
@@ -146,40 +153,89 @@ def _fold_location(F_a, F_b, F_c):
     return F_b - 0.25 * (F_a - F_c) * t
 
 
-def _bordered(J, RF, tau_u, tau_F, w, wF):
-    return sp.bmat([[J, sp.csr_matrix(RF[:, None])],
-                    [sp.csr_matrix((tau_u * w**2)[None, :]), np.array([[tau_F * wF**2]])]],
-                   format="csc")
+#: relative residual above which a block-elimination solution is replaced by the sparse solve
+BORDER_RTOL = 1e-9
 
 
-def _tangent(scene, u, F, tau_u, tau_F, w, wF):
-    _, J = jacobian(scene, u, F=F)
-    RF = force_derivative(scene, u)
-    A = _bordered(J, RF, tau_u, tau_F, w, wF)
-    rhs = np.zeros(u.shape[0] + 1)
-    rhs[-1] = 1.0
-    x = spla.spsolve(A, rhs)
-    nrm = math.sqrt(np.sum((x[:-1] * w) ** 2) + (x[-1] * wF) ** 2)
-    return x[:-1] / nrm, x[-1] / nrm
+class _System:
+    """The static equations of one scene at one N, evaluated at (u, F): residual R, banded
+    Jacobian J (rod2d's band layout) and dR/dF (the residual is affine in F). The kernel
+    parameter arrays are built once per walk, not once per evaluation."""
+
+    def __init__(self, scene: Scene, n: int):
+        self.scene = scene
+        self.p, self.c = kernel_arrays(scene, n_of(np.empty(n)))
+        self.n = n
+        self.z = np.zeros(n)
+
+    def evaluate(self, u: np.ndarray, F: float):
+        p = self.p.copy()
+        p[K.P_FS] = self.scene.sigma * F
+        R = np.empty(self.n)
+        B = np.empty((self.n, K.BW))
+        K.assemble(u, self.z, self.z, NO_PULSE, p, self.c, 1.0, 0.0, 0.0, np.int64(0), R, B)
+        RF = np.empty(self.n)
+        K.follower_dR(u, p, self.c, RF)
+        return R, B, RF * self.scene.sigma
 
 
-def _corrector(scene, up, Fp, tau_u, tau_F, w, wF, tol, max_it=12):
+def _solve_bordered(system: _System, u, F, ev, cu, d, rhs_u, rhs_F):
+    """Solve [[J, RF], [cu^T, d]] [x; y] = [rhs_u; rhs_F] at (u, F), with ``ev`` =
+    ``system.evaluate(u, F)`` -> (x, y).
+
+    Block elimination (Keller's bordering algorithm): one banded LU of J
+    (``rod2d.band_factor``), J z1 = rhs_u and J z2 = RF, y = (rhs_F - cu.z1) / (d - cu.z2),
+    x = z1 - y z2. The result is accepted when the bordered system's residual is below
+    :data:`BORDER_RTOL` of its right-hand side; otherwise (J nearly singular close to a fold,
+    or singular) the bordered matrix is solved whole by a sparse LU (scipy's spsolve), which
+    stays well conditioned through the fold. RuntimeError when both fail."""
+    n = system.n
+    _, B, RF = ev
+    LU, piv = B.copy(), np.zeros(n, dtype=np.int64)
+    if K.band_factor(LU, piv, n) == K.OK:
+        z1, z2 = rhs_u.copy(), RF.copy()
+        K.band_lu_solve(LU, piv, z1, n)
+        K.band_lu_solve(LU, piv, z2, n)
+        den = d - cu @ z2
+        y = (rhs_F - cu @ z1) / den if den != 0.0 else math.nan
+        x = z1 - y * z2
+        if np.all(np.isfinite(x)) and math.isfinite(y):
+            Jx = np.empty(n)
+            K.band_matvec(B, x, Jx, n)
+            res = math.sqrt(np.sum((Jx + RF * y - rhs_u) ** 2) + (cu @ x + d * y - rhs_F) ** 2)
+            scale = math.sqrt(np.sum(rhs_u**2) + rhs_F**2)
+            if res <= BORDER_RTOL * max(scale, 1e-300):
+                return x, y
+    _, J = jacobian(system.scene, u, F=F)
+    A = sp.bmat([[J, sp.csr_matrix(RF[:, None])], [sp.csr_matrix(cu[None, :]), np.array([[d]])]],
+                format="csc")
+    sol = spla.spsolve(A, np.concatenate([rhs_u, [rhs_F]]))
+    return sol[:-1], float(sol[-1])
+
+
+def _tangent(system, u, F, tau_u, tau_F, w, wF):
+    xu, xF = _solve_bordered(system, u, F, system.evaluate(u, F), tau_u * w**2, tau_F * wF**2,
+                             np.zeros(u.shape[0]), 1.0)
+    nrm = math.sqrt(np.sum((xu * w) ** 2) + (xF * wF) ** 2)
+    return xu / nrm, xF / nrm
+
+
+def _corrector(system, up, Fp, tau_u, tau_F, w, wF, tol, max_it=12):
     u, F = up.copy(), Fp
-    RF = None
+    scene = system.scene
+    cu, d = tau_u * w**2, tau_F * wF**2
     for it in range(1, max_it + 1):
-        R, J = jacobian(scene, u, F=F)
-        RF = force_derivative(scene, u)
-        g = np.sum((u - up) * tau_u * w**2) + (F - Fp) * tau_F * wF**2
-        A = _bordered(J, RF, tau_u, tau_F, w, wF)
+        g = np.sum((u - up) * cu) + (F - Fp) * d
+        ev = system.evaluate(u, F)
         try:
-            dx = spla.spsolve(A, -np.concatenate([R, [g]]))
+            du, dF = _solve_bordered(system, u, F, ev, cu, d, -ev[0], -g)
         except RuntimeError:
             return u, F, False, it
-        if not np.all(np.isfinite(dx)):
+        if not (np.all(np.isfinite(du)) and math.isfinite(dF)):
             return u, F, False, it
-        u += dx[:-1]
-        F += dx[-1]
-        if increment_error(dx[:-1], scene.rod.L) < tol and abs(dx[-1]) < tol * scene.rod.force_scale * 1e3:
+        u += du
+        F += dF
+        if increment_error(du, scene.rod.L) < tol and abs(dF) < tol * scene.rod.force_scale * 1e3:
             return u, F, True, it
     return u, F, False, max_it
 

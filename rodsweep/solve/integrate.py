@@ -22,6 +22,7 @@ from rodsweep.model.scene import Scene, paper_scene
 from rodsweep.model.solver import Solver
 from rodsweep.model.state import (State, energies, internal_forces, jacobian, kernel_arrays, layout,
                                   straight_state)
+from rodsweep.solve.branches import static_branch
 from rodsweep.solve.model3d import integrate3d, kw3d
 
 #: kernel status -> the Trajectory's status text
@@ -220,8 +221,9 @@ def warm_up(*, points=None, model: str = "planar") -> WarmUp:
     argument types, in the calling process, before workers start, so that workers only load the
     cache.
 
-    Planar statics (``rod2d.assemble`` through :func:`rodsweep.model.state.jacobian`, and
-    ``rod2d.energies``) are always warmed; planar dynamics (``rod2d.run`` and what it calls)
+    Planar statics (``rod2d.assemble`` through :func:`rodsweep.model.state.jacobian`,
+    ``rod2d.energies``, and the banded LU kernels of the continuation's bordered solves) are
+    always warmed; planar dynamics (``rod2d.run`` and what it calls)
     unless ``points`` (the sweep's point dicts) are given and every one has ``method: linear``:
     a linear-stability sweep never integrates, and compiling the integrator is most of a cold
     warm-up. ``model`` (the study's ``model`` key): anything but ``planar`` also warms the 3D
@@ -236,6 +238,7 @@ def warm_up(*, points=None, model: str = "planar") -> WarmUp:
     with numba_event.install_recorder("numba:compile") as rec:
         jacobian(sc, st.u)
         energies(sc, st.u)
+        static_branch(sc, st.u, F_max=0.3, max_points=3)   # the banded bordered solves
         if dynamics:
             integrate(sc, st, solver=Solver(n_elements=4), t_end=0.02, save_dt=0.01)
         if three_d:
