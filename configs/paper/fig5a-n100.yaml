@@ -1,4 +1,6 @@
 # Resolution study for Fig. 5a: N = 100 (fig5a.yaml uses N = 50), both methods, three slacks.
+# seed: linear: each bisection brackets the linear onset of its own point, a few rtol wide, and
+# the runs (integrations from the F = 0 base state) verify or move it (docs/accuracy.md)
 study: critical
 description: "Fig. 5a resolution check: N = 100"
 sweep:
@@ -7,6 +9,6 @@ sweep:
   slack: [0.05, 0.3, 0.5]
   drag: morrison
   method: [linear, bisection]
-force: {bracket: [0.5, 40.0], rtol: 0.005, F_max: 60.0}
+force: {bracket: [0.5, 40.0], rtol: 0.005, F_max: 60.0, seed: linear}
 solver: {n_elements: 100, dt: 0.01, t_end: 40.0, t_max: 320.0}
 output: {path: fig5a-n100.h5}
