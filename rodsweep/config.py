@@ -154,8 +154,9 @@ class Study:
             stored = n * 4000 * 6 * 8 if m.output.traces else 0.0
         elif name == "critical":
             f = m.force
-            runs = 2 + math.ceil(math.log2(max(2.0, (f.bracket[1] - f.bracket[0])
-                                               / (f.rtol * f.bracket[1]))))
+            # a seeded search (force.seed: linear) takes 4 runs when the prediction holds
+            runs = 4 if f.seed == "linear" else 2 + math.ceil(math.log2(max(
+                2.0, (f.bracket[1] - f.bracket[0]) / (f.rtol * f.bracket[1]))))
             runs += 10 if f.downward else 0
             n_bis = sum(p.get("method") == "bisection" for p in points)
             if n_bis:

@@ -46,21 +46,23 @@ NEWTON_NEAR_CAP = 0.75
 #: seconds per time step per segment of rod2d.run on one core: 102 us per step at N = 50 and
 #: 186 us at N = 100 (scripts/bench_core.py, docs/perf/bench_core.md: exponent 0.97 in N)
 STEP_S_PER_SEGMENT = 2.0e-6
-#: seconds of one linear-stability point (FF, slack 0.3, Morrison) at N = 50 and the exponent of
-#: its growth with N (measured here: 1.6 s at N = 50, 2.6 s at N = 100; bench_core.md: 0.4-1.0 s)
-LINEAR_POINT_S, LINEAR_EXPONENT = 1.6, 1.0
+#: seconds of one linear-stability point (FF / PF, slack 0.1-0.3, Morrison) at N = 50 and the
+#: exponent of its growth with N (measured 0.46-0.60 s per quick-start point after the banded
+#: continuation, docs/performance.md section 6.1)
+LINEAR_POINT_S, LINEAR_EXPONENT = 0.55, 1.0
 #: seconds of one basestate point at N = 200 and the exponent in N (measured: 0.40 s at N = 200,
 #: 0.145 s at N = 100)
 BASESTATE_POINT_S, BASESTATE_EXPONENT = 0.4, 1.5
 #: seconds of the static part of a dynamic point (base state, continuation) at N = 50
-STATIC_POINT_S = 0.2
+STATIC_POINT_S = 0.1
 #: seconds a parallel worker needs before its first point (imports, loading numba's cache;
-#: measured 5-15 s per loky worker on the shared 2-core machine at load average 11)
-WORKER_START_S = 5.0
+#: measured 0.7 s idle to 1.4 s at load 2 per loky worker: the workers_started / worker_* attributes
+#: of a results file)
+WORKER_START_S = 1.5
 #: a sweep whose estimated work is below this many seconds per worker that would start runs in
 #: the parent process under ``--backend auto`` (rodsweep.sweep.in_process): a worker's start-up
 #: (imports, loading the kernels) costs about this much, so workers would not pay for themselves
-IN_PROCESS_S = 1.5
+IN_PROCESS_S = WORKER_START_S
 #: first-run numba compilation, seconds, of the parts a warm-up compiles (WarmUp.parts: statics,
 #: +dynamics, +3d); measured on the idle 2-core machine (docs/performance.md section 6.1)
 COMPILE_PARTS_S = {"statics": 3, "dynamics": 12, "3d": 30}

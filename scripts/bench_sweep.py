@@ -97,7 +97,8 @@ def cli_run(cfg: Path, jobs: int, cache_dir: Path, backend: str = "loky") -> dic
     with h5py.File(out, "r") as f:
         g = f[[k for k in f if k != "provenance"][0]]
         attrs = {("sweep_wall_s" if k == "wall_s" else k): (v.item() if hasattr(v, "item") else v)
-                 for k, v in g.attrs.items() if k.startswith("warm_up") or k == "wall_s"}
+                 for k, v in g.attrs.items()
+                 if k.startswith(("warm_up", "worker", "backend")) or k == "wall_s"}
         attrs["point_wall_s"] = [float(x) for x in g["wall_s"][:]]
     out.unlink()
     return {"wall_s": wall, **attrs}
@@ -105,8 +106,10 @@ def cli_run(cfg: Path, jobs: int, cache_dir: Path, backend: str = "loky") -> dic
 
 def fixed_costs(cache: Path) -> dict:
     """First run (cold cache) and warm runs of the quick start; CLI import; warm-up parts."""
-    res = {"quickstart_first_run": cli_run(CFG / "quickstart.yaml", 2, cache)}
-    res["quickstart_warm"] = [cli_run(CFG / "quickstart.yaml", j, cache) for j in (2, 1, 2, 1)]
+    # the README's command: default backend (auto), -j 2
+    res = {"quickstart_first_run": cli_run(CFG / "quickstart.yaml", 2, cache, backend="auto")}
+    res["quickstart_warm"] = [cli_run(CFG / "quickstart.yaml", j, cache, backend="auto")
+                              for j in (2, 1, 2, 1)]
     res["quickstart_warm_median_s"] = {
         f"j{j}": statistics.median(r["wall_s"] for r in res["quickstart_warm"][j % 2 == 1::2]
                                    ) for j in (2, 1)}
@@ -127,6 +130,80 @@ def fixed_costs(cache: Path) -> dict:
         runs.append(json.loads(p.stdout.strip().splitlines()[-1]))
     res["warm_up_dynamics_cold"], res["warm_up_all_warm"] = runs
     return res
+
+
+OLD_KERNEL_CODE = """
+import importlib.util, json, sys
+import rodsweep.model.kernels
+spec = importlib.util.spec_from_file_location("rodsweep.model.kernels.rod2d", sys.argv[1])
+mod = importlib.util.module_from_spec(spec)
+sys.modules[spec.name] = mod
+spec.loader.exec_module(mod)
+rodsweep.model.kernels.rod2d = mod
+from rodsweep.solve.integrate import warm_up
+w = warm_up()
+print(json.dumps(dict(seconds=w.seconds, compile_s=w.compile_s, compiled=w.compiled)))
+"""
+
+
+def compile_ab(rev: str = "94c7d7c") -> dict:
+    """Cold compile of the planar kernels (statics + dynamics), this tree's rod2d.py against the
+    one of ``rev`` (integer literals as ``mode`` / save index: ``assemble`` compiled 3 times,
+    ``_save`` twice), each in a fresh process with an empty cache, interleaved twice."""
+    old = TMP / "rod2d_old.py"
+    old.write_text(subprocess.run(["git", "show", f"{rev}:rodsweep/model/kernels/rod2d.py"],
+                                  cwd=ROOT, capture_output=True, text=True, check=True).stdout)
+    new = ROOT / "rodsweep" / "model" / "kernels" / "rod2d.py"
+    out = {"rev": rev, "old": [], "new": []}
+    for k in range(2):
+        for name, path in (("old", old), ("new", new)):
+            env = dict(os.environ, NUMBA_CACHE_DIR=str(TMP / f"ab-{name}-{k}"))
+            p = subprocess.run([sys.executable, "-c", OLD_KERNEL_CODE, str(path)], env=env,
+                               capture_output=True, text=True, check=True)
+            out[name].append(json.loads(p.stdout.strip().splitlines()[-1]))
+    o = statistics.median(r["compile_s"] for r in out["old"])
+    n = statistics.median(r["compile_s"] for r in out["new"])
+    out.update(old_compile_s=o, new_compile_s=n, ratio=o / n)
+    print(f"cold compile of the planar kernels: {rev} {o:.1f} s, now {n:.1f} s ({o / n:.2f}x)",
+          flush=True)
+    return out
+
+
+def continuation_ab(repeat: int = 3) -> dict:
+    """A static branch (FF, slack 0.3, Morrison, N = 50, up to its fold) with the banded block
+    elimination against the sparse solve of the whole bordered matrix (the previous method,
+    forced by a negative acceptance tolerance); both give the same branch."""
+    sc = paper_scene("FF", slack=0.3, drag="morrison")
+    u0 = branches.cached_base_state(sc, 50).u
+    out = {}
+    keep = branches.BORDER_RTOL
+    for name, rtol in (("banded", keep), ("sparse", -1.0)):
+        branches.BORDER_RTOL = rtol
+        times = []
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            br = branches.static_branch(sc, u0, F_max=60.0, stop_at_fold=True)
+            times.append(time.perf_counter() - t0)
+        out[name] = {"s": min(times), "points": len(br.F), "fold": br.folds[0]}
+    branches.BORDER_RTOL = keep
+    out["ratio"] = out["sparse"]["s"] / out["banded"]["s"]
+    print(f"static branch to the fold: banded {out['banded']['s']:.3f} s, sparse "
+          f"{out['sparse']['s']:.3f} s ({out['ratio']:.1f}x), folds {out['banded']['fold']:.9f} / "
+          f"{out['sparse']['fold']:.9f}", flush=True)
+    return out
+
+
+def new_studies(repeat: int, cache: Path) -> dict:
+    """The second wave's studies measured like the smoke sweeps: the 3D smoke (frequency with
+    model: auto) and the cycles smoke, -j 1 against -j 2, and their cold compile (3D kernels)."""
+    out = {}
+    cold = TMP / "numba-cache-3d"
+    out["smoke-3d_first_run"] = cli_run(CFG / "smoke-3d.yaml", 2, cold, backend="auto")
+    print(f"smoke-3d first run (cold cache): {out['smoke-3d_first_run']['wall_s']:.1f} s, compile "
+          f"{out['smoke-3d_first_run'].get('warm_up_compile_s', math.nan):.1f} s", flush=True)
+    out.update(scaling([CFG / "smoke-3d.yaml", CFG / "cycles-smoke.yaml"], repeat, cache,
+                       dask=False))
+    return out
 
 
 def worker_start() -> dict:
@@ -154,23 +231,27 @@ print(json.dumps({"fresh_pool_s": t1 - t0, "reused_pool_s": time.perf_counter() 
 def scaling(cfgs, repeat: int, cache: Path, dask: bool = True) -> dict:
     out = {}
     for cfg in cfgs:
-        runs = {"j1": [], "j2": [], "dask2": [], "baseline_s": [], "capacity": []}
+        runs = {"j1": [], "j2": [], "j2auto": [], "dask2": [], "baseline_s": [], "capacity": []}
         for _ in range(repeat):
             runs["baseline_s"].append(baseline())
             runs["capacity"].append(capacity(1)["capacity"])
             runs["j1"].append(cli_run(cfg, 1, cache))
-            runs["j2"].append(cli_run(cfg, 2, cache))
+            runs["j2"].append(cli_run(cfg, 2, cache))                    # --backend loky: workers
+            runs["j2auto"].append(cli_run(cfg, 2, cache, backend="auto"))  # what a user gets
             if dask:
                 runs["dask2"].append(cli_run(cfg, 2, cache, backend="dask"))
             else:
                 runs["dask2"].append({"wall_s": math.nan, "sweep_wall_s": math.nan})
-        med = {k: statistics.median(r["wall_s"] for r in runs[k]) for k in ("j1", "j2", "dask2")}
+        med = {k: statistics.median(r["wall_s"] for r in runs[k])
+               for k in ("j1", "j2", "j2auto", "dask2")}
         sweep = {k: statistics.median(r["sweep_wall_s"] for r in runs[k]) for k in ("j1", "j2", "dask2")}
         work = statistics.median(sum(r["point_wall_s"]) for r in runs["j1"])
         longest = statistics.median(max(r["point_wall_s"]) for r in runs["j1"])
         out[cfg.stem] = {
             "runs": runs, "median_wall_s": med,
             "speedup_j2_over_j1": med["j1"] / med["j2"],
+            "speedup_j2auto_over_j1": med["j1"] / med["j2auto"],
+            "backend_used_auto": runs["j2auto"][0].get("backend_used", ""),
             "dask2_efficiency": med["j1"] / (2 * med["dask2"]),
             "points": len(runs["j1"][0]["point_wall_s"]),
             "point_work_s_j1": work, "longest_point_s_j1": longest,
@@ -181,6 +262,7 @@ def scaling(cfgs, repeat: int, cache: Path, dask: bool = True) -> dict:
             "median_sweep_wall_s": sweep, "speedup_j2_over_j1_sweep_only": sweep["j1"] / sweep["j2"]}
         print(f"{cfg.stem}: -j1 {med['j1']:.1f} s, -j2 {med['j2']:.1f} s "
               f"(speed-up {med['j1'] / med['j2']:.2f}, ideal {out[cfg.stem]['ideal_speedup_2_workers']:.2f}), "
+              f"-j2 auto {med['j2auto']:.1f} s ({out[cfg.stem]['backend_used_auto']}), "
               f"dask 2 workers {med['dask2']:.1f} s (efficiency {out[cfg.stem]['dask2_efficiency']:.2f}); "
               f"machine capacity {out[cfg.stem]['median_capacity']:.2f}",
               flush=True)
@@ -329,6 +411,8 @@ def main(argv=None):
           f"{warm[0]:.1f}/{warm[2]:.1f} s, -j1 {warm[1]:.1f}/{warm[3]:.1f} s; CLI import "
           f"{fc['cli_import_s']:.2f} s (python alone {fc['python_start_s']:.2f} s); dynamics "
           f"compile {fc['warm_up_dynamics_cold']['compile_s']:.1f} s", flush=True)
+    res["compile_ab"] = compile_ab()
+    res["continuation_ab"] = continuation_ab()
     res["worker_start"] = worker_start()
     print(f"worker start: fresh pool of 2 {res['worker_start']['fresh_pool_s']:.2f} s, reused "
           f"{res['worker_start']['reused_pool_s']:.2f} s", flush=True)
@@ -336,6 +420,7 @@ def main(argv=None):
                              cache)
     res["scaling"]["fig5a"] = scaling([fig5a], 1, cache, dask=False)[fig5a.stem]
     res["scaling"]["fig5a"]["config"] = str(fig5a.relative_to(ROOT))
+    res["new_studies"] = new_studies(1 if args.quick else 2, cache)
     res["memory"] = worker_memory()
     print(f"peak RSS per worker {res['memory']['worker_peak_rss_mib']} MiB, parent "
           f"{res['memory']['parent_peak_rss_mib']:.0f} MiB", flush=True)
