@@ -149,7 +149,13 @@ class Study:
             stored = n * (t_end / save + 1) * 8 * (4 * (N + 1) + 3 * len(m.output.points) + 6)
         elif name == "frequency":
             per, worst, run_steps, key = t_end / dt, t_max / dt, t_max / dt, "t_max"
-            cpu = n * (per * step_s + static_s)
+            step3d_s = limits.STEP3D_S_PER_SEGMENT * N
+            # model 3d: the run is 3D; auto: the planar run plus (counted always: the common case
+            # at slack >= 0.3) the 3D rerun of a planar cycle that fails its out-of-plane check
+            # (3D motion settles slowly: its runs are counted to t_max)
+            three = worst * step3d_s
+            cpu = n * ({"planar": per * step_s, "3d": three}.get(m.model, per * step_s + three)
+                       + static_s)
             run_bytes = (t_max / save + 1) * sample
             stored = n * 4000 * 6 * 8 if m.output.traces else 0.0
         elif name == "critical":
@@ -164,6 +170,8 @@ class Study:
                 per, worst, run_steps, key = n_bis * per_bis / n, worst_bis, t_max / dt, "t_max"
                 run_bytes = (t_max / save + 1) * sample
             cpu = n_bis * (runs * 2 * t_end / dt * step_s + static_s) + (n - n_bis) * linear_s
+            if m.model != "planar":   # the out-of-plane onset of every linear row
+                cpu += (n - n_bis) * limits.OOP_POINT_S * (N / 50) ** limits.OOP_EXPONENT
         elif name == "basestate":
             cpu = n * limits.BASESTATE_POINT_S * (N / 200) ** limits.BASESTATE_EXPONENT
             stored = n * 8 * 8 * (N + 1)
