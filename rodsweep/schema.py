@@ -164,6 +164,9 @@ class SolverModel(_Model):
     max_newton: Annotated[Int, Field(ge=1)] = _SOLVER.max_newton
     #: richardson: every measured value also at 2N (and dt / 2), extrapolated (docs/accuracy.md)
     refine: Literal["none", "richardson"] = "none"
+    #: frequency study: the analysed window is at most min(40 s, window_cycles periods) and the
+    #: run stops once its steady part covers it; null: the fixed 40 s window (docs/accuracy.md)
+    window_cycles: Optional[Annotated[Num, Field(ge=8)]] = 30.0
 
     def build(self) -> Solver:
         return Solver(n_elements=self.n_elements, dt=self.dt, rho_inf=self.rho_inf,

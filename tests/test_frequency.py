@@ -1,6 +1,7 @@
 """Limit cycles: the FFT frequency against the zero-crossing period, convergence in dt and h
 (measured orders, Richardson refinement), the cycle-averaged power balance of a steady state,
-and the per-process cache of base states and branches (same results, hit or miss)."""
+the per-process cache of base states and branches (same results, hit or miss), and the window
+measured in cycles (solver.window_cycles: same frequency as the 40 s window, shorter runs)."""
 
 import math
 
@@ -16,10 +17,10 @@ from rodsweep.model.solver import Solver
 from rodsweep.model.scene import Perturbation, paper_scene
 
 
-def _measure(bc, slack, F, drag, N=50, dt=0.01):
+def _measure(bc, slack, F, drag, N=50, dt=0.01, save_dt=0.05, window_cycles=None):
     sc = paper_scene(bc, slack=slack, F=F, drag=drag, perturbation=Perturbation(1e-3, 0.5))
     return measure(sc, base_state(sc, N).u, solver=Solver(n_elements=N, dt=dt), t_end=40.0,
-                   t_max=200.0, save_dt=0.05)
+                   t_max=200.0, save_dt=save_dt, window_cycles=window_cycles)
 
 
 @pytest.mark.parametrize("bc, slack, F, drag", [("cantilever", 0.0, 5.0, "stokes"),
@@ -115,3 +116,58 @@ def test_power_law_fit_recovers_a_known_exponent():
     assert len(rows) == 2 and rows[0]["n"] == 3
     assert rows[0]["exponent"] == pytest.approx(5 / 6, rel=1e-9)
     assert rows[1]["exponent"] == pytest.approx(4 / 3, rel=1e-9) and rows[1]["slack"] is None
+
+
+@pytest.mark.parametrize("bc, F, dt", [("FF", 100.0, 0.01), ("FF", 300.0, 0.005),
+                                       ("cantilever", 150.0, 0.01)])
+def test_cycles_window_agrees_with_the_40s_window_and_stops_early(bc, F, dt):
+    """Far above onset (periods 0.2 to 0.5 s) a 30-cycle window gives the frequency of the 40 s
+    window (the reference) to a few window errors and to 1e-5 relative (the measurement budget,
+    far below the ~1e-3 discretization error at N = 50), after at most half the simulated time."""
+    kw = dict(bc=bc, slack=0.3 if bc == "FF" else 0.0, F=F, drag="morrison", N=20, dt=dt,
+              save_dt=0.01 if dt == 0.01 else 0.005)
+    ref, short = _measure(**kw), _measure(**kw, window_cycles=30.0)
+    assert ref.quality == short.quality == "periodic"
+    assert ref.estimate.cycles > 60 and short.estimate.cycles == pytest.approx(30.0, abs=0.5)
+    f, f_ref = short.estimate.freq_hz, ref.estimate.freq_hz
+    assert abs(f - f_ref) < 3 * max(ref.window_err, short.window_err)
+    assert abs(f / f_ref - 1) < 1e-5 and short.window_err / f < 1e-5
+    t_ref, t_short = (r.trajectory["t"][-1] - r.trajectory["t"][0] for r in (ref, short))
+    assert t_ref == pytest.approx(40.0) and t_short <= 0.5 * t_ref
+
+
+def test_cycles_window_longer_than_40s_gives_the_fixed_window_result():
+    """FF at 20 N/m has a period of 1.8 s: 40 s hold ~22 < 30 cycles, so the default
+    window_cycles changes nothing: the same samples (bitwise), run length and frequency as
+    window_cycles null (the times of the samples agree to rounding: the first chunk is shorter)."""
+    a = _measure("FF", 0.3, 20.0, "morrison", N=20, dt=0.02)
+    b = _measure("FF", 0.3, 20.0, "morrison", N=20, dt=0.02, window_cycles=30.0)
+    assert a.quality == "periodic" and a.estimate.cycles < 30
+    assert np.array_equal(a.trajectory["y"], b.trajectory["y"])
+    assert np.allclose(a.trajectory["t"], b.trajectory["t"], rtol=0, atol=1e-12)
+    assert b.estimate.freq_hz == pytest.approx(a.estimate.freq_hz, rel=1e-12, abs=0)
+    assert b.window_err == pytest.approx(a.window_err, rel=1e-6) and b.t_steady == a.t_steady
+    point = {"bc": "FF", "direction": "towards-fixed", "slack": 0.3, "drag": "morrison", "F": 20.0}
+    rows = [run_point(point, StudyFile(study="frequency",
+                                       solver={"n_elements": 20, "dt": 0.02, "t_max": 200.0,
+                                               **extra}))
+            for extra in ({}, {"window_cycles": None})]
+    assert StudyFile(study="frequency").solver.window_cycles == 30.0
+    assert rows[0]["t_total"] == rows[1]["t_total"] == pytest.approx(40.0)
+    assert rows[0]["frequency_hz"] == pytest.approx(rows[1]["frequency_hz"], rel=1e-12, abs=0)
+
+
+def test_refine_with_a_cycles_window():
+    """refine: richardson with the cycles window (every run picks its own window) extrapolates
+    to the value it gives with the 40 s window, to a small fraction of the error it estimates."""
+    point = {"bc": "FF", "direction": "towards-fixed", "slack": 0.3, "drag": "morrison",
+             "F": 100.0}
+    rows = {wc: run_point(point, StudyFile(
+        study="frequency", solver={"n_elements": 20, "dt": 0.01, "t_max": 80.0,
+                                   "refine": "richardson", "window_cycles": wc},
+        output={"save_dt": 0.01}))
+        for wc in (None, 30.0)}
+    short, ref = rows[30.0], rows[None]
+    assert short["refine_runs"] == ref["refine_runs"] and short["t_total"] < 0.5 * ref["t_total"]
+    assert short["frequency_err"] == pytest.approx(ref["frequency_err"], rel=0.01)
+    assert abs(short["frequency_ext"] - ref["frequency_ext"]) < 0.01 * ref["frequency_err"]

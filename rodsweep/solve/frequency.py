@@ -9,7 +9,9 @@ ambiguous, two consecutive windows with the same FFT frequency (0.2%) and amplit
 :func:`_steady_start`. Until the signal is steady the run is
 extended by ``t_end`` at a time up to ``t_max``. The frequency is then measured by
 :func:`rodsweep.observables.frequency_fft` over the steady part (at most the last ``window``
-seconds; the paper used 40 s); the mean zero-crossing period of the same window is reported
+seconds; the paper used 40 s). With ``window_cycles`` the window is at most that many periods,
+and a run whose period is short stops as soon as its steady part covers it (see
+:func:`measure`; docs/accuracy.md). The mean zero-crossing period of the same window is reported
 beside it (``period_zc``, a diagnostic of the same signal, not an independent check), and the
 cycle-averaged follower power and drag dissipation are compared over whole cycles.
 
@@ -70,34 +72,57 @@ def _concat(trs):
 
 
 def measure(scene: Scene, base_u: np.ndarray, *, solver: Solver, t_end: float, t_max: float,
-            save_dt: float, window: float = 40.0, s_points=(0.25, 0.5, 0.75),
-            cache: bool = True) -> FrequencyResult:
+            save_dt: float, window: float = 40.0, window_cycles: float | None = None,
+            s_points=(0.25, 0.5, 0.75), cache: bool = True) -> FrequencyResult:
     """Integrate to a steady limit cycle and measure it (see the module docstring). ``cache``:
-    take the static branch from the per-process cache (the result is the same without it)."""
+    take the static branch from the per-process cache (the result is the same without it).
+
+    ``window_cycles`` None: the analysed window is at most ``window`` seconds and the run is
+    checked every ``t_end`` (the checkpoints). A number: the window is at most
+    min(``window``, ``window_cycles`` periods), and where that is shorter than ``window`` the run
+    stops as soon as its steady part covers it: a first chunk of :data:`FIRST_CHUNK` s, then
+    extensions to what the window still needs (plus :data:`MARGIN_CYCLES`), or doubling the
+    record while not steady, never past the next checkpoint. At the checkpoints the test of
+    ``window_cycles`` None still applies, so a point whose ``window`` holds fewer than
+    ``window_cycles`` periods runs and is analysed exactly as with None: the chunks are whole
+    save intervals, so the saved samples are the same bitwise (their times to rounding, ~1e-14
+    s). A cycles window leaves out :data:`SKIP_CYCLES` periods after the steady start, and is
+    only taken for an oscillation of at least :data:`MIN_AMPLITUDE` L."""
     branch = branch_through(scene, base_u, scene.F, cache=cache)
     u = state_at_force(scene, base_u, scene.F, branch=branch)
     start = "base-under-F" if u is not None else "base-at-F0"
     st = rest_state(u if u is not None else base_u)
+    j = int(round(SIGNAL_S * solver.n_elements))
+    q = max(1, int(round(save_dt / solver.dt))) * solver.dt    # chunks end on the save grid
     trs = []
-    N = solver.n_elements
-    j = int(round(SIGNAL_S * N))
-    init = True
+    t_ckpt = st.t + t_end
+    t_next = t_ckpt
+    if window_cycles is not None and _on_grid(st.t, FIRST_CHUNK, q) < t_ckpt - 0.5 * q:
+        t_next = _on_grid(st.t, FIRST_CHUNK, q)
     while True:
-        tr = integrate(scene, st, solver=solver, t_end=st.t + t_end, save_dt=save_dt,
-                       s_points=s_points, init=init)
-        init = False
+        tr = integrate(scene, st, solver=solver, t_end=t_next, save_dt=save_dt,
+                       s_points=s_points, init=not trs)
         trs.append(tr)
         st = tr.final
         if not tr.ok:
             raise RuntimeError(tr.message)
         data = _concat(trs)
         t, y = data["t"], data["y"][:, j]
-        t_start = _steady_start(t, y, window)
-        if math.isfinite(t_start) and (t[-1] - t_start) >= min(window, 0.5 * (t[-1] - t[0])) \
-                or st.t >= t_max:
-            break
+        t_start, period = _steady_start(t, y, window)
+        span, steady_for = t[-1] - t[0], t[-1] - t_start      # NaN when not steady
+        w = window
+        if window_cycles is not None and window_cycles * period < 1.1 * window:
+            w = _cycles_window(t, y, t_start, window, window_cycles, MIN_AMPLITUDE * scene.rod.L)
+        if w < window and steady_for >= w * (1 + SKIP_CYCLES / window_cycles):
+            break                                # the cycles window is covered: stop early
+        if t_next >= t_ckpt:                     # a checkpoint: the fixed-window test
+            if steady_for >= min(window, 0.5 * span) or st.t >= t_max:
+                break
+            t_ckpt = st.t + t_end
+        t_next = t_ckpt if window_cycles is None else _next_end(
+            st.t, t_start, span, w, window_cycles, t_ckpt, q, cycles_limited=w < window)
     settled = math.isfinite(t_start)
-    t0 = max(t_start if settled else t[-1] - min(window, 0.5 * (t[-1] - t[0])), t[-1] - window)
+    t0 = max(t_start if settled else t[-1] - min(window, 0.5 * span), t[-1] - w)
     sel = t >= t0
     est = obs.frequency_fft(t[sel], y[sel])
     quality = est.quality if settled else ("not-steady" if est.quality == "periodic" else est.quality)
@@ -113,6 +138,52 @@ def measure(scene: Scene, base_u: np.ndarray, *, solver: Solver, t_end: float, t
         P_D = (np.interp(b, t, data["D"]) - np.interp(a, t, data["D"])) / (b - a)
     return FrequencyResult(est, quality, zc.mean_period, t_start,
                            float(P_F), float(P_D), data, start, _window_err(t[sel], y[sel]), st)
+
+
+#: s: the first chunk of a run with a cycles window
+FIRST_CHUNK = 10.0
+#: periods after the detected steady start that a cycles window leaves out (the detector
+#: accepts cycles within 1%: the residual transient right after it biases a short window)
+SKIP_CYCLES = 3.0
+#: periods integrated beyond what the cycles window needs, so that a later steady start (the
+#: detector re-run on the longer record) rarely costs another extension
+MARGIN_CYCLES = 1.0
+
+
+def _on_grid(t0: float, length: float, q: float) -> float:
+    """t0 + ``length`` rounded up to whole save intervals ``q`` (at least one)."""
+    return t0 + max(1, math.ceil(length / q - 1e-9)) * q
+
+
+def _next_end(t, t_start, span, w, window_cycles, t_ckpt, q, *, cycles_limited) -> float:
+    """Where a run with a cycles window ``w`` is checked next (s): where that window will be
+    covered (``cycles_limited``), else at the checkpoint ``t_ckpt`` once steady, else at twice
+    the record so far (a few checks while not steady, not one per chunk); on the save grid
+    (``q``), never past ``t_ckpt``."""
+    if cycles_limited:
+        need = t_start + w * (1 + (SKIP_CYCLES + MARGIN_CYCLES) / window_cycles)
+    elif math.isfinite(t_start):
+        return t_ckpt
+    else:
+        need = t + span
+    end = _on_grid(t, need - t, q)
+    return t_ckpt if end > t_ckpt - 0.5 * q else end
+
+
+def _cycles_window(t, y, t_start, window, window_cycles, min_amplitude) -> float:
+    """min(window, window_cycles / f) with f the FFT frequency of the steady part (at most the
+    last ``window`` s); ``window`` when there is no cycles window or no steady periodic part of
+    at least ``min_amplitude`` (a ringing base state keeps the checkpoints, so its verdict and
+    run length stay those of the fixed window)."""
+    if window_cycles is None or not math.isfinite(t_start):
+        return window
+    sel = t >= max(t_start, t[-1] - window)
+    if sel.sum() < 16:
+        return window
+    est = obs.frequency_fft(t[sel], y[sel])
+    if est.quality != "periodic" or est.amplitude < min_amplitude:
+        return window
+    return min(window, window_cycles / est.freq_hz)
 
 
 def _window_err(t, y) -> float:
@@ -174,15 +245,18 @@ def _freq(res: FrequencyResult) -> float:
 
 
 def refine(scene: Scene, *, solver: Solver, t_end: float, t_max: float, save_dt: float,
-           window: float = 40.0, s_points=(0.25, 0.5, 0.75)) -> Refined:
+           window: float = 40.0, window_cycles: float | None = None,
+           s_points=(0.25, 0.5, 0.75)) -> Refined:
     """Frequency at (N, dt), (2N, dt) and, where the time error is not negligible, (N, dt / 2),
     with Richardson extrapolation under the additive model f(h, dt) = f + a h^p + b dt^q
     (p = :data:`ORDER_H`, q = :data:`ORDER_DT`, both measured). The dt / 2 run is made when the
     a-priori time error C_DT (omega dt)^2 f exceeds :data:`TIME_NEGLIGIBLE` times the measured
     spatial error; otherwise that a-priori value (unsigned) enters ``error`` and nothing is
-    extrapolated in time. Base states come from :func:`cached_base_state`."""
+    extrapolated in time. Base states come from :func:`cached_base_state`. Each run picks its
+    own window (``window_cycles``: see :func:`measure`)."""
     N = solver.n_elements
-    kw = dict(t_end=t_end, t_max=t_max, save_dt=save_dt, window=window, s_points=s_points)
+    kw = dict(t_end=t_end, t_max=t_max, save_dt=save_dt, window=window,
+              window_cycles=window_cycles, s_points=s_points)
 
     def run(sol):
         return measure(scene, cached_base_state(scene, sol.n_elements).u, solver=sol, **kw)
@@ -202,21 +276,23 @@ def refine(scene: Scene, *, solver: Solver, t_end: float, t_max: float, save_dt:
     return Refined(base, f_2N, f_half, err_h, err_dt, "N,2N,dt/2")
 
 
-def _steady_start(t, y, window) -> float:
-    """Start of the steady oscillation, NaN if none yet: the per-cycle criterion of
-    :func:`rodsweep.observables.steady_state_start`, or, for signals whose harmonics make cycle
-    splitting ambiguous, two consecutive windows (each min(window, span/3) long) that are both
-    periodic with frequencies within 0.2% and amplitudes within 1% of each other."""
+def _steady_start(t, y, window) -> tuple[float, float]:
+    """(start of the steady oscillation, its approximate period), both NaN if none yet: the
+    per-cycle criterion of :func:`rodsweep.observables.steady_state_start`, or, for signals
+    whose harmonics make cycle splitting ambiguous, two consecutive windows (each
+    min(window, span/3) long) that are both periodic with frequencies within 0.2% and
+    amplitudes within 1% of each other."""
+    nan = float("nan")
     ss = obs.steady_state_start(t, y)
     if ss.settled:
-        return float(ss.t_start)
+        return float(ss.t_start), float(ss.period)
     w = min(window, (t[-1] - t[0]) / 3)
     a = (t >= t[-1] - 2 * w) & (t < t[-1] - w)
     b = t >= t[-1] - w
     if a.sum() < 16 or b.sum() < 16:
-        return float("nan")
+        return nan, nan
     ea, eb = obs.frequency_fft(t[a], y[a]), obs.frequency_fft(t[b], y[b])
     if ea.quality == eb.quality == "periodic" and abs(ea.freq_hz / eb.freq_hz - 1) < 2e-3 \
             and abs(ea.amplitude / eb.amplitude - 1) < 1e-2:
-        return float(t[a][0])
-    return float("nan")
+        return float(t[a][0]), 1.0 / eb.freq_hz
+    return nan, nan

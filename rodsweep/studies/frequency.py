@@ -4,7 +4,8 @@ scene and force (:func:`rodsweep.solve.frequency.measure`), and power-law fits o
 Base states and static branches come from the per-process cache of
 :mod:`rodsweep.solve.branches`, shared by the points of one scene. With ``solver.refine:
 richardson`` the frequency is also measured at 2N (and dt / 2 where needed) and extrapolated
-(:func:`rodsweep.solve.frequency.refine`)."""
+(:func:`rodsweep.solve.frequency.refine`). ``solver.window_cycles`` caps the analysed window at
+that many periods and stops each run once it is covered (null: the fixed 40 s window)."""
 
 from __future__ import annotations
 
@@ -52,7 +53,8 @@ def run_point(point: dict, study: StudyFile) -> dict:
     solver = study.solver.build()
     out = study.output
     kw = dict(solver=solver, t_end=study.solver.t_end, t_max=study.solver.t_max,
-              save_dt=out.save_dt, s_points=tuple(out.points))
+              save_dt=out.save_dt, window_cycles=study.solver.window_cycles,
+              s_points=tuple(out.points))
     extra = {}
     if study.solver.refine == "richardson":
         ref = refine(scene, **kw)
