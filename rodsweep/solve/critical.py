@@ -275,6 +275,9 @@ SEED_K = 1.9
 #: cantilever at N = 50 ran 320 s there for "undecided". 5/8 leaves more room below (the rest
 #: threshold at a fold lies below the fold) than above (the 2N level lies above the N one).
 SEED_AT = 0.625
+#: upward steps W, 2W of a seeded bracket whose upper end is stable, before the wide search's
+#: steps (to bracket[1], then doubling to F_max) take over
+SEED_WIDEN = 2
 
 
 class _Search(NamedTuple):
@@ -295,7 +298,8 @@ def _bisect(run, bracket, rtol, F_max, seed=None) -> _Search:
     lower end flaps and doubled upwards (to F_max) while its upper end is stable. With a
     predicted threshold ``seed``: the start [seed - 5/8 W, seed + 3/8 W], W = 2 k rtol seed with
     k ~ 1.9 (SEED_K, SEED_AT), moved while its ends agree by steps W, 2W, 4W, ... within the
-    same limits. Then the same halving on the verified bracket to width <= rtol hi. A seed that
+    same limits (upwards only SEED_WIDEN such steps, then the wide start's own: bracket[1], then
+    doubling to F_max). Then the same halving on the verified bracket to width <= rtol hi. A seed that
     is not a force in (0, F_max) is ignored (the wide start)."""
     floor = bracket[0] / 64
     if seed is not None and not (math.isfinite(seed) and 0 < seed < F_max):
@@ -317,6 +321,11 @@ def _bisect(run, bracket, rtol, F_max, seed=None) -> _Search:
             return max(x - 2 ** j * W, floor)
 
         def higher(x, j):
+            # a threshold far above the prediction (or none: a rod that never flaps) is found
+            # by the wide search's own steps after SEED_WIDEN doublings: F_max is then one run
+            # away instead of log2(F_max / W)
+            if j >= SEED_WIDEN:
+                return min(max(2 * x, float(bracket[1])), F_max)
             return min(x + 2 ** j * W, F_max)
     ev_lo, ev_hi = run(lo), None
     j = 0
