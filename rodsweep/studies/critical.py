@@ -144,7 +144,7 @@ def _bisection_row(point, study, scene, eq, solver, refine) -> dict:
     w = th.F_hi - th.F_lo
     seeded = ("" if seed is None else
               f"; seeded from the linear onset {seed:.5g} N/m ("
-              f"{'held' if th.seed_held else 'moved by the runs'})")
+              f"{'held: its first bracket straddled the threshold' if th.seed_held else 'moved by the runs'})")
     row["accuracy"] = (f"bracket +-{0.5 * w:.3g} N/m{seeded}; not refined: N = "
                        f"{solver.n_elements} discretization bias, at N = 50 "
                        f"{_BIAS_N50[point['bc']]} (docs/accuracy.md)")
