@@ -70,8 +70,9 @@ WORKER_START_S = 1.5
 #: (imports, loading the kernels) costs about this much, so workers would not pay for themselves
 IN_PROCESS_S = WORKER_START_S
 #: first-run numba compilation, seconds, of the parts a warm-up compiles (WarmUp.parts: statics,
-#: +dynamics, +3d); measured on the idle 2-core machine (docs/performance.md section 6.1)
-COMPILE_PARTS_S = {"statics": 3, "dynamics": 12, "3d": 30}
+#: +dynamics, +3d, +orbits); measured on the idle 2-core machine: statics 2.3 s, dynamics 6.2 s,
+#: 3D 15 s, orbits 2.6 s (docs/performance.md section 6.1)
+COMPILE_PARTS_S = {"statics": 3, "dynamics": 7, "3d": 16, "orbits": 3}
 #: the largest of them (kept for the estimate's wording)
 COMPILE_S = sum(COMPILE_PARTS_S.values())
 

@@ -257,7 +257,7 @@ def shutdown_workers() -> None:
 
 def kernels_cold(parts: str = "statics+dynamics") -> bool:
     """Whether numba's cache lacks a kernel that a warm-up of ``parts`` (:class:`WarmUp.parts
-    <rodsweep.solve.integrate.WarmUp>`: ``statics``, ``+dynamics``, ``+3d``) compiles, i.e.
+    <rodsweep.solve.integrate.WarmUp>`: ``statics``, ``+dynamics``, ``+3d``, ``+orbits``) compiles, i.e.
     whether this run will compile: looks for the kernels' index files next to the source, in
     ``NUMBA_CACHE_DIR`` (numba >= 0.60 names the folder ``kernels_<hash of the path>``) and in
     the user-wide cache, newer than their source."""
@@ -267,6 +267,8 @@ def kernels_cold(parts: str = "statics+dynamics") -> bool:
         wanted.append(("rod2d", "run"))
     if "3d" in parts:
         wanted += [("rod3d", "assemble"), ("rod3d", "run")]
+    if "orbits" in parts:
+        wanted.append(("rod2d", "orbit_run"))
     custom = os.environ.get("NUMBA_CACHE_DIR")   # when set, numba looks nowhere else
     roots = [Path(custom)] if custom else [Path.home() / ".cache" / "numba"]
     for module, function in wanted:
@@ -451,7 +453,8 @@ def run_study(study: Study, *, out: str | Path | None = None, jobs: int = 2, bac
                 console.print(f"{study.name}: {len(points) - len(todo)} points already done, "
                               f"{len(todo)} to run", highlight=False)
             if todo:
-                parts = warm_up_parts(points, study.model.model)
+                parts = warm_up_parts(points, study.model.model) + (
+                    f"+{spec.warm_parts}" if spec.warm_parts else "")
                 if spec.warm_up.startswith("rodsweep.") and kernels_cold(parts):
                     console.print(f"compiling kernels ({parts}; first run only, up to about "
                                   f"{limits.compile_s(parts)} s; later runs load them from numba's "

@@ -216,7 +216,7 @@ def _compile_seconds(buffer) -> float:
     return total
 
 
-def warm_up(*, points=None, model: str = "planar") -> WarmUp:
+def warm_up(*, points=None, model: str = "planar", extra=None) -> WarmUp:
     """Compile (or load from numba's cache) the kernels a sweep will use, with the production
     argument types, in the calling process, before workers start, so that workers only load the
     cache.
@@ -228,7 +228,9 @@ def warm_up(*, points=None, model: str = "planar") -> WarmUp:
     a linear-stability sweep never integrates, and compiling the integrator is most of a cold
     warm-up. ``model`` (the study's ``model`` key): anything but ``planar`` also warms the 3D
     kernels (``rod3d.assemble`` through :func:`rodsweep.model.rod3d.jacobian3d`, and
-    ``rod3d.run``), which the out-of-plane checks and the 3D runs use."""
+    ``rod3d.run``), which the out-of-plane checks and the 3D runs use. ``extra``: ``(name,
+    function)`` of a study's own kernels, called inside the same measurement (the ``cycles``
+    study's periodic-orbit kernels)."""
     t0 = time.perf_counter()
     h0, m0 = _cache_counts()
     dynamics = points is None or any(p.get("method") != "linear" for p in points)
@@ -245,7 +247,9 @@ def warm_up(*, points=None, model: str = "planar") -> WarmUp:
             s3 = straight_state3d(sc, 4)
             jacobian3d(sc, s3.u, **kw3d(sc))
             integrate3d(sc, s3, solver=Solver(n_elements=4), t_end=0.02, save_dt=0.01)
+        if extra is not None:
+            extra[1]()
     h1, m1 = _cache_counts()
-    parts = "statics+dynamics" if dynamics else "statics"
+    parts = ("statics+dynamics" if dynamics else "statics") + (f"+{extra[0]}" if extra else "")
     return WarmUp(time.perf_counter() - t0, _compile_seconds(rec.buffer), m1 - m0, h1 - h0,
                   parts + ("+3d" if three_d else ""))

@@ -48,9 +48,9 @@ import scipy.sparse.linalg as spla
 
 from rodsweep import observables as obs
 from rodsweep.model.kernels import rod2d as K
-from rodsweep.model.scene import Perturbation, Scene
+from rodsweep.model.scene import Perturbation, Scene, paper_scene
 from rodsweep.model.solver import Solver
-from rodsweep.model.state import State, kernel_arrays
+from rodsweep.model.state import State, kernel_arrays, straight_state
 from rodsweep.solve.integrate import integrate
 
 SIGNAL_S = 0.75
@@ -101,6 +101,16 @@ def make_map(scene: Scene, solver: Solver, n_steps: int) -> OrbitMap:
     ctrl = np.array([solver.rho_inf, min(solver.newton_tol, 1e-10), max(solver.max_newton, 20),
                      0.0])
     return OrbitMap(scene, solver, int(n_steps), idx, p, c, ctrl)
+
+
+def warm_up_kernels() -> None:
+    """Compile (or load) the periodic-orbit kernels (``rod2d.orbit_run``, ``orbit_tangent``) on
+    a tiny cantilever, with the production argument types (a sweep's warm-up calls this)."""
+    sc = paper_scene("cantilever", F=0.1, drag="morrison")
+    omap = make_map(sc, Solver(n_elements=4), 2)
+    st = straight_state(sc, 4)
+    ev = evaluate(omap, st, 0.04, 0.1)
+    jvp(omap, ev, np.zeros(pack(omap, st).size))
 
 
 def pack(omap: OrbitMap, st: State) -> np.ndarray:

@@ -150,6 +150,8 @@ class StudySpec:
     run_point: str
     columns_from: str
     warm_up: str = "rodsweep.solve.integrate:warm_up"
+    #: kernels the study's own warm-up adds to the built-in parts (e.g. "orbits")
+    warm_parts: str = ""
     help: str = ""
     example: str = ""
     axis_defaults: tuple[tuple[str, object], ...] = ()
@@ -232,7 +234,8 @@ register(StudySpec(
     example="rodsweep simulate configs/paper/fig4.yaml -o run.h5"))
 register(StudySpec(
     "cycles", ("bc", "direction", "slack", "drag"), "rodsweep.studies.cycles:run_point",
-    "rodsweep.studies.cycles:COLUMNS",
+    "rodsweep.studies.cycles:COLUMNS", warm_up="rodsweep.studies.cycles:warm_up",
+    warm_parts="orbits",
     help="Branch of periodic orbits (flapping) by shooting and continuation in F, with Floquet "
          "stability: F_off, folds of cycles, Hopf and homoclinic ends (docs/cycles.md).",
     example="rodsweep cycles configs/cycles-smoke.yaml -o cycles.h5"))

@@ -25,10 +25,17 @@ import numpy as np
 from rodsweep.model.state import rest_state
 from rodsweep.schema import StudyFile
 from rodsweep.solve.branches import state_at_force, static_branch
-from rodsweep.solve.orbits import EVENTS, continue_branch, from_integration, shoot
+from rodsweep.solve.integrate import warm_up as _warm_up
+from rodsweep.solve.orbits import EVENTS, continue_branch, from_integration, shoot, warm_up_kernels
 from rodsweep.solve.stability import onset as linear_onset
 from rodsweep.solve.statics import base_state
 from rodsweep.studies._scene import scene_for
+
+def warm_up(*, points=None, model: str = "planar"):
+    """The sweep's warm-up (:func:`rodsweep.solve.integrate.warm_up`) and the periodic-orbit
+    kernels this study alone uses, so that workers load them instead of compiling them."""
+    return _warm_up(points=points, model=model, extra=("orbits", warm_up_kernels))
+
 
 #: |mu_trivial - 1| above which a point's stability is reported undetermined (stable = -1)
 TRIVIAL_TOL = 1e-2
