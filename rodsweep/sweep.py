@@ -218,7 +218,7 @@ def connect_timeout() -> float:
 def _backend(backend: str, jobs: int, scheduler: str | None):
     """Connect the backend (before any file is touched) and yield ``warm_workers(warm_up)``, a
     function that warms every worker once the parent has filled numba's cache."""
-    if backend in ("sequential", "auto"):   # (auto: the caller has chosen in-process)
+    if backend == "sequential":
         with parallel_config(backend="sequential"):
             yield lambda warm_up: None
     elif backend == "loky":
@@ -433,7 +433,7 @@ def run_study(study: Study, *, out: str | Path | None = None, jobs: int = 2, bac
     console.print(plan(study, jobs), highlight=False)
     here = in_process(study, backend, jobs, len(points))
     if backend == "auto":
-        backend = "auto" if here else "loky"
+        backend = "sequential" if here else "loky"
     if here:
         console.print(f"running in this process: {here} (--backend loky forces workers)",
                       highlight=False)
@@ -464,8 +464,9 @@ def run_study(study: Study, *, out: str | Path | None = None, jobs: int = 2, bac
                 if getattr(info, "compiled", 0):
                     console.print(f"kernels compiled in {info.compile_s:.0f} s", highlight=False)
                 with sig.deferred():
-                    writer.set_attrs(warm_up_s=time.perf_counter() - tw, backend_used=backend
-                                     if backend != "auto" else "in-process",
+                    writer.set_attrs(warm_up_s=time.perf_counter() - tw, backend_used=(
+                                         "in-process" if backend == "sequential" or jobs == 1
+                                         else backend),
                                      **(info.attrs() if hasattr(info, "attrs") else {}))
                 warm_workers(partial(studies.call_warm_up, warm_up, points, study.model.model))
                 _sweep(writer, spec, study, cost_order(points, todo), points, console, quiet, sig)

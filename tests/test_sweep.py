@@ -199,3 +199,46 @@ def test_missing_dask_and_unreachable_scheduler_exit_2_before_any_work(tmp_path,
     assert result.exit_code == 2, result.output
     assert result.stderr.strip().splitlines()[-1].startswith("--scheduler tcp://127.0.0.1:9: cannot connect")
     assert time.monotonic() - t0 < 10 and not out.exists() and not _toy_study.WARMED
+
+
+def test_workers_record_their_start_up_and_points_run_longest_first(tmp_path):
+    """A -j 2 loky sweep stores how its workers started (one record per worker process, each
+    time positive and below the process's own age); the order puts bisections first."""
+    one, path = _run(tmp_path, "starts", "-j", "2", "--backend", "loky")
+    assert one.exit_code == 3, one.output
+    import h5py
+    with h5py.File(path, "r") as f:
+        a = dict(f["toy"].attrs)
+    assert 1 <= a["workers_started"] <= 2
+    for key in ("worker_import_cpu_s", "worker_study_import_s", "worker_kernels_s"):
+        assert 0.0 <= a[key] < 60.0, key
+    assert a["backend_used"] == "loky"
+    pts = [{"method": m} for m in ("linear", "bisection", None, "linear", "bisection")]
+    assert sweep.cost_order(pts, [0, 1, 2, 3, 4]) == [1, 4, 2, 0, 3]
+
+
+def test_auto_backend_runs_small_sweeps_in_process_and_loky_forces_workers(tmp_path):
+    """--backend auto (the default) runs a sweep whose estimated work is below what starting
+    the workers costs in the calling process, and says so; --backend loky starts workers; both
+    give the same table."""
+    cfg = tmp_path / "small.yaml"
+    cfg.write_text("study: critical\nsweep: {bc: [FF, PF], slack: 0.2, drag: morrison, "
+                   "method: linear}\nforce: {bracket: [0.5, 30.0], F_max: 30.0}\nsolver: {n_elements: 10}\n")
+    study = parse_study(cfg.read_text(), str(cfg))
+    assert sweep.in_process(study, "auto", 2, 2).startswith("estimated work")
+    assert sweep.in_process(study, "loky", 2, 2) == ""
+    assert sweep.in_process(study, "auto", 2, 1) == "one point to run"
+    tables = {}
+    for backend in ("auto", "loky"):
+        out = tmp_path / f"{backend}.h5"
+        res = runner.invoke(app, ["critical", str(cfg), "-o", str(out), "-j", "2",
+                                  "--backend", backend])
+        assert res.exit_code == 0, res.output
+        assert ("running in this process" in res.stderr) == (backend == "auto")
+        import h5py
+        with h5py.File(out, "r") as f:
+            assert f["critical"].attrs["backend_used"] == ("in-process" if backend == "auto"
+                                                           else "loky")
+        tables[backend] = store.read_table(out)[0]
+    for name in ("run_id", "F_cr", "onset", "n_runs"):
+        assert list(tables["auto"][name]) == list(tables["loky"][name]), name
