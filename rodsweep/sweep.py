@@ -570,8 +570,10 @@ def _sweep(writer, spec, study, todo, points, console, quiet, sig):
 
 def worker_start_attrs(starts: dict[int, dict]) -> dict:
     """Provenance attributes of the workers' start-up (see :func:`rodsweep.studies.run_one`):
-    the number of worker processes that started, and the largest of each of their start-up
-    times (``worker_import_cpu_s``, ``worker_study_import_s``, ``worker_kernels_s``)."""
+    the number of worker processes that started for this sweep (the workers of a reused loky
+    pool, e.g. in scripts/reproduce_paper.sh after its first study, started before and are not
+    counted; without new workers the attributes are absent), and the largest of each of their
+    start-up times (``worker_import_cpu_s``, ``worker_study_import_s``, ``worker_kernels_s``)."""
     out = {"workers_started": len(starts)}
     for key in ("import_cpu_s", "study_import_s", "kernels_s"):
         out[f"worker_{key}"] = max(s[key] for s in starts.values())

@@ -202,8 +202,10 @@ def test_missing_dask_and_unreachable_scheduler_exit_2_before_any_work(tmp_path,
 
 
 def test_workers_record_their_start_up_and_points_run_longest_first(tmp_path):
-    """A -j 2 loky sweep stores how its workers started (one record per worker process, each
-    time positive and below the process's own age); the order puts bisections first."""
+    """A -j 2 loky sweep on fresh workers stores how they started (one record per worker
+    process that started for it; a reused pool's workers have started before and add none);
+    the order puts bisections first."""
+    sweep.shutdown_workers()     # the test session keeps a pool alive between sweeps
     one, path = _run(tmp_path, "starts", "-j", "2", "--backend", "loky")
     assert one.exit_code == 3, one.output
     import h5py
