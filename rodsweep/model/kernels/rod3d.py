@@ -417,22 +417,23 @@ def assemble(u, v, acc, t, p, c, ck, cv, ca, mode, R, B):
     Ga = np.empty((3, 4))
     Gb = np.empty((3, 4))
     cb = 2.0 / h
+    yes, no = np.bool_(True), np.bool_(False)   # (not literals: _joint compiled once)
     for j in range(N - 1):
         qa, qb = quat(j), quat(j + 1)
         for l in range(4):
             pa[l] = u[qa + l]
             pb[l] = u[qb + l]
-        _joint(pa, pb, cb, Bw, qa, qb, True, True, ck, R, B, Ga, Gb, M4)
+        _joint(pa, pb, cb, Bw, qa, qb, yes, yes, ck, R, B, Ga, Gb, M4)
     if bc0 == BC_CLAMPED:
         for l in range(4):
             pa[l] = p[P_Q0 + l]
             pb[l] = u[quat(0) + l]
-        _joint(pa, pb, 2.0 * cb, Bw, 0, quat(0), False, True, ck, R, B, Ga, Gb, M4)
+        _joint(pa, pb, 2.0 * cb, Bw, np.int64(0), quat(0), no, yes, ck, R, B, Ga, Gb, M4)
     if bcL == BC_CLAMPED:
         for l in range(4):
             pa[l] = u[quat(N - 1) + l]
             pb[l] = p[P_QL + l]
-        _joint(pa, pb, 2.0 * cb, Bw, quat(N - 1), 0, True, False, ck, R, B, Ga, Gb, M4)
+        _joint(pa, pb, 2.0 * cb, Bw, quat(N - 1), np.int64(0), yes, no, ck, R, B, Ga, Gb, M4)
     # ---- hinge multipliers: the end segment rotates about e_z only (p[1] = p[2] = 0)
     for e in range(2):
         kind = bc0 if e == 0 else bcL
@@ -537,11 +538,11 @@ def energies(u, v, p, c, out):
         for k in range(3):
             eb += (2.0 / h) * p[P_B + k] * w[k] * w[k]
     if c[C_BC0] == BC_CLAMPED:
-        _wvec(p, P_Q0, u, quat(0), w)
+        _wvec(p, np.int64(P_Q0), u, quat(0), w)
         for k in range(3):
             eb += (4.0 / h) * p[P_B + k] * w[k] * w[k]
     if c[C_BCL] == BC_CLAMPED:
-        _wvec(u, quat(N - 1), p, P_QL, w)
+        _wvec(u, quat(N - 1), p, np.int64(P_QL), w)
         for k in range(3):
             eb += (4.0 / h) * p[P_B + k] * w[k] * w[k]
     ek = 0.0
