@@ -128,31 +128,34 @@ def internal_forces(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return lay["nx"] * c + lay["ny"] * s, -lay["nx"] * s + lay["ny"] * c
 
 
+def static_band(u: np.ndarray, p: np.ndarray, c: np.ndarray, *, v=None, acc=None, ck=1.0, cv=0.0,
+                ca=0.0) -> tuple[np.ndarray, np.ndarray]:
+    """Residual R (n,) and banded Jacobian B (n, rod2d.BW; B[r, col - r + KL]) of
+    ``ck dR/du + cv dR/dv + ca dR/dacc`` for the kernel arrays ``p``, ``c`` (rod2d.assemble,
+    exact; no perturbation pulse). The one call of the assembly outside the integrator."""
+    n = u.shape[0]
+    z = np.zeros(n)
+    R = np.empty(n)
+    B = np.empty((n, K.BW))
+    K.assemble(u, z if v is None else v, z if acc is None else acc, NO_PULSE, p, c,
+               ck, cv, ca, np.int64(0), R, B)
+    return R, B
+
+
 def jacobian(scene: Scene, u: np.ndarray, v=None, acc=None, *, ck=1.0, cv=0.0, ca=0.0, F=None):
     """Residual R (n,) and sparse Jacobian ``ck dR/du + cv dR/dv + ca dR/dacc`` (CSR, n x n) of
-    the planar equations of motion (rod2d.assemble, exact). ``F`` overrides the scene's force
+    the planar equations of motion (:func:`static_band`). ``F`` overrides the scene's force
     density (any sign: continuation may step below 0). No perturbation pulse."""
     n = u.shape[0]
     p, c = kernel_arrays(scene, n_of(u))
     if F is not None:
         p[K.P_FS] = scene.sigma * F
-    z = np.zeros(n)
-    R = np.empty(n)
-    B = np.empty((n, K.BW))
-    K.assemble(u, z if v is None else v, z if acc is None else acc, NO_PULSE, p, c,
-               ck, cv, ca, 0, R, B)
+    R, B = static_band(u, p, c, v=v, acc=acc, ck=ck, cv=cv, ca=ca)
     rows = np.repeat(np.arange(n), K.BW)
     cols = rows + np.tile(np.arange(K.BW) - K.KL, n)
     vals = B.ravel()
     keep = (cols >= 0) & (cols < n) & (vals != 0.0)
     return R, sp.csr_matrix((vals[keep], (rows[keep], cols[keep])), shape=(n, n))
-
-
-def force_derivative(scene: Scene, u: np.ndarray) -> np.ndarray:
-    """dR/dF at fixed u (the residual is affine in F)."""
-    r1, _ = jacobian(scene, u, F=1.0)
-    r0, _ = jacobian(scene, u, F=0.0)
-    return r1 - r0
 
 
 def energies(scene: Scene, u: np.ndarray, v: np.ndarray | None = None) -> tuple[float, float]:

@@ -29,7 +29,7 @@ import scipy.sparse.linalg as spla
 
 from rodsweep.model.kernels import rod2d as K
 from rodsweep.model.scene import Scene
-from rodsweep.model.state import NO_PULSE, jacobian, kernel_arrays, n_of
+from rodsweep.model.state import jacobian, kernel_arrays, n_of, static_band
 from rodsweep.solve.statics import Equilibrium, base_state, increment_error, newton_static
 
 #: scenes (with their discretization) whose base state and first-segment walk a process keeps
@@ -166,14 +166,11 @@ class _System:
         self.scene = scene
         self.p, self.c = kernel_arrays(scene, n_of(np.empty(n)))
         self.n = n
-        self.z = np.zeros(n)
 
     def evaluate(self, u: np.ndarray, F: float):
         p = self.p.copy()
         p[K.P_FS] = self.scene.sigma * F
-        R = np.empty(self.n)
-        B = np.empty((self.n, K.BW))
-        K.assemble(u, self.z, self.z, NO_PULSE, p, self.c, 1.0, 0.0, 0.0, np.int64(0), R, B)
+        R, B = static_band(u, p, self.c)
         RF = np.empty(self.n)
         K.follower_dR(u, p, self.c, RF)
         return R, B, RF * self.scene.sigma
