@@ -77,6 +77,17 @@ COMPILE_PARTS_S = {"statics": 3, "dynamics": 7, "3d": 16, "orbits": 3}
 COMPILE_S = sum(COMPILE_PARTS_S.values())
 
 
+def warm_up_parts(points, model: str, extra: str = "") -> str:
+    """What a sweep's warm-up compiles, as "+"-joined parts (the one rule, used by
+    ``rodsweep.solve.integrate.warm_up`` and by the sweep's compile notice): the planar statics
+    always; the planar dynamics unless every point (the sweep's point dicts; None: unknown) has
+    ``method: linear``; the 3D kernels unless ``model`` is ``planar``; then a study's ``extra``
+    kernels (e.g. "orbits")."""
+    dynamics = points is None or any(p.get("method") != "linear" for p in points)
+    return "+".join(["statics"] + ["dynamics"] * dynamics + ["3d"] * (model != "planar")
+                    + ([extra] if extra else []))
+
+
 def compile_s(parts: str) -> int:
     """Estimated first-run compile time of a warm-up of ``parts`` ("statics+dynamics+3d")."""
     return sum(COMPILE_PARTS_S.get(p, 0) for p in parts.split("+"))

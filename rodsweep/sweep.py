@@ -280,12 +280,6 @@ def kernels_cold(parts: str = "statics+dynamics") -> bool:
     return False
 
 
-def warm_up_parts(points: list[dict], model: str) -> str:
-    """What the built-in warm-up will warm for these points (see ``integrate.warm_up``)."""
-    parts = "statics" + ("+dynamics" if any(p.get("method") != "linear" for p in points) else "")
-    return parts + ("+3d" if model != "planar" else "")
-
-
 def in_process(study: Study, backend: str, jobs: int, n_todo: int) -> str:
     """Why the sweep runs in the parent process instead of on workers ("" when it does not).
     Backend ``auto``: when workers cannot pay for their start-up: one point to run, or the cost
@@ -364,8 +358,7 @@ def run_study(study: Study, *, out: str | Path | None = None, jobs: int = 2, bac
                 console.print(f"{study.name}: {len(points) - len(todo)} points already done, "
                               f"{len(todo)} to run", highlight=False)
             if todo:
-                parts = warm_up_parts(points, study.model.model) + (
-                    f"+{spec.warm_parts}" if spec.warm_parts else "")
+                parts = limits.warm_up_parts(points, study.model.model, spec.warm_parts)
                 if spec.warm_up.startswith("rodsweep.") and kernels_cold(parts):
                     console.print(f"compiling kernels ({parts}; first run only, up to about "
                                   f"{limits.compile_s(parts)} s; later runs load them from numba's "

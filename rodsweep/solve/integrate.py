@@ -15,6 +15,7 @@ import numpy as np
 from numba.core import event as numba_event
 from numba.core.dispatcher import Dispatcher
 
+from rodsweep.limits import warm_up_parts
 from rodsweep.model.kernels import rod2d as K
 from rodsweep.model.kernels import rod3d as K3
 from rodsweep.model.rod3d import State3D, jacobian3d, straight_state3d
@@ -233,8 +234,8 @@ def warm_up(*, points=None, model: str = "planar", extra=None) -> WarmUp:
     study's periodic-orbit kernels)."""
     t0 = time.perf_counter()
     h0, m0 = _cache_counts()
-    dynamics = points is None or any(p.get("method") != "linear" for p in points)
-    three_d = model != "planar"
+    parts = warm_up_parts(points, model, extra[0] if extra else "")
+    dynamics, three_d = "dynamics" in parts, "3d" in parts
     sc = paper_scene("cantilever", F=0.1, drag="morrison")
     st = straight_state(sc, 4)
     with numba_event.install_recorder("numba:compile") as rec:
@@ -250,6 +251,5 @@ def warm_up(*, points=None, model: str = "planar", extra=None) -> WarmUp:
         if extra is not None:
             extra[1]()
     h1, m1 = _cache_counts()
-    parts = ("statics+dynamics" if dynamics else "statics") + (f"+{extra[0]}" if extra else "")
     return WarmUp(time.perf_counter() - t0, _compile_seconds(rec.buffer), m1 - m0, h1 - h0,
-                  parts + ("+3d" if three_d else ""))
+                  parts)
