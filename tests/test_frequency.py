@@ -57,7 +57,9 @@ def test_frequency_error_is_second_order_in_h_and_refine_extrapolates():
                                                  "t_max": 200.0, "refine": "richardson"})
     row = run_point({"bc": "FF", "direction": "towards-fixed", "slack": 0.3, "drag": "morrison",
                      "F": 20.0}, study)
-    assert row["frequency_hz"] == f[20]    # the (N, dt) value, as with refine: none
+    # the (N, dt) value, as with refine: none (to the Newton tolerance: the row starts from the
+    # cached branch)
+    assert row["frequency_hz"] == pytest.approx(f[20], rel=1e-9)
     assert row["refine_runs"] in ("N,2N", "N,2N,dt/2")
     # against the converged value of docs/performance.md (Richardson from N = 100, 200 and
     # dt = 0.0025, 0.005): the extrapolation removes most of the error it estimates

@@ -90,10 +90,12 @@ def test_shooting_period_is_the_integrations_fft_period(ff16):
 
 
 def test_orbit_returns_after_one_period_of_plain_integration(ff16):
+    # the orbit is a fixed point of the Newton-converged step map; the plain integration's chord
+    # iteration stops at newton_tol, so it runs here with a tolerance well below the distance
     sc, solver, orb = ff16
     dt = orb.T / orb.n_steps
     tr = integrate(sc.with_(perturbation=Perturbation(0.0, 0.5)), orb.state,
-                   solver=Solver(n_elements=16, dt=dt), t_end=orb.T, init=False)
+                   solver=Solver(n_elements=16, dt=dt, newton_tol=1e-12), t_end=orb.T, init=False)
     assert tr.steps == orb.n_steps
     assert _distance(sc, tr.final, orb.state) < 1e-8
 

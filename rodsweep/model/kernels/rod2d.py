@@ -55,18 +55,18 @@ BW = 2 * KL + KU + 1
 OK, NEWTON_FAILED, NOT_FINITE, SINGULAR = 0, 1, 2, 3
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def is_q(k):
     """True for position/angle slots, False for the internal-force slots."""
     return k % 5 < 3
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _add(B, r, col, val):
     B[r, col - r + KL] += val
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _pulse(t, p):
     """Perturbation load density at the tip scale, N/m: P_PAMP sin(pi t / P_PDUR) while
     t < P_PDUR, else 0 (it acts along +y with weight s/L)."""
@@ -75,7 +75,7 @@ def _pulse(t, p):
     return 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _node_segments(i, N):
     """(first, last) segment adjacent to node i and the weight of each in the node tangent."""
     jlo = i - 1 if i > 0 else 0
@@ -83,7 +83,7 @@ def _node_segments(i, N):
     return jlo, jhi, (0.5 if jlo != jhi else 1.0)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def assemble(u, v, acc, t, p, c, ck, cv, ca, mode, R, B):
     """Residual ``R`` and Jacobian ``ck dR/du + cv dR/dv + ca dR/dacc`` into band ``B``.
 
@@ -220,7 +220,7 @@ def assemble(u, v, acc, t, p, c, ck, cv, ca, mode, R, B):
         _add(B, ry, r, -g * h * cs)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def band_solve(B, rhs, n):
     """Solve A x = rhs in place (x returned in ``rhs``) by banded Gaussian elimination with
     partial pivoting (the saddle-point structure has zero diagonal blocks). ``B`` is destroyed.
@@ -261,7 +261,60 @@ def band_solve(B, rhs, n):
     return OK
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
+def band_factor(B, piv, n):
+    """Banded LU with partial pivoting in place (the pivoting of :func:`band_solve`), keeping the
+    multipliers in the sub-diagonal slots of ``B`` and the row swaps in ``piv`` (int64, (n,)) so
+    that :func:`band_lu_solve` reuses the factors. Returns OK or SINGULAR."""
+    for k in range(n):
+        rmax = min(k + KL, n - 1)
+        cmax = min(k + KL + KU, n - 1)
+        pk = k
+        amax = abs(B[k, KL])
+        for r in range(k + 1, rmax + 1):
+            a = abs(B[r, k - r + KL])
+            if a > amax:
+                amax = a
+                pk = r
+        if not (amax > 0.0) or not math.isfinite(amax):
+            return SINGULAR
+        piv[k] = pk
+        if pk != k:
+            for col in range(k, cmax + 1):
+                tmp = B[k, col - k + KL]
+                B[k, col - k + KL] = B[pk, col - pk + KL]
+                B[pk, col - pk + KL] = tmp
+        d = B[k, KL]
+        for r in range(k + 1, rmax + 1):
+            lf = B[r, k - r + KL] / d
+            B[r, k - r + KL] = lf
+            if lf != 0.0:
+                for col in range(k + 1, cmax + 1):
+                    B[r, col - r + KL] -= lf * B[k, col - k + KL]
+    return OK
+
+
+@njit(cache=True, nogil=True)
+def band_lu_solve(B, piv, rhs, n):
+    """Solve A x = rhs in place with the factors of :func:`band_factor`."""
+    for k in range(n):
+        pk = piv[k]
+        if pk != k:
+            tmp = rhs[k]
+            rhs[k] = rhs[pk]
+            rhs[pk] = tmp
+        rmax = min(k + KL, n - 1)
+        for r in range(k + 1, rmax + 1):
+            rhs[r] -= B[r, k - r + KL] * rhs[k]
+    for k in range(n - 1, -1, -1):
+        s = rhs[k]
+        cmax = min(k + KL + KU, n - 1)
+        for col in range(k + 1, cmax + 1):
+            s -= B[k, col - k + KL] * rhs[col]
+        rhs[k] = s / B[k, KL]
+
+
+@njit(cache=True, nogil=True)
 def energies(u, v, p, c, out):
     """out[0] = bending energy E_B, out[1] = kinetic energy E_K (translation + rotation), J.
     E_B = sum EI (th_i - th_{i-1})^2 / (2h) (+ EI (th - th_clamp)^2 / h per clamp), consistent
@@ -288,7 +341,7 @@ def energies(u, v, p, c, out):
     out[1] = ek
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def powers(u, v, t, p, c, out):
     """Power of the external loads at one instant, W: out[0] follower force, out[1] drag
     (<= 0), out[2] perturbation load."""
@@ -323,7 +376,7 @@ def powers(u, v, t, p, c, out):
     out[2] = pp
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def initial_acceleration(u, v, t, p, c, R, B, acc):
     """Consistent acc(0) and internal forces n(0) for a state (u, v) that satisfies the
     constraints: solves [M G^T; G 0] [acc; n] = [f; -Gdot v] (one linear solve). Returns status."""
@@ -343,7 +396,7 @@ def initial_acceleration(u, v, t, p, c, R, B, acc):
     return OK
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def project_velocity(u, v, p, c, B, rhs):
     """Post-stabilization of the velocities (Ascher, Chin, Petzold & Reich 1995): replace v by
     its M-orthogonal projection onto the tangent space of the constraints,
@@ -400,7 +453,7 @@ def project_velocity(u, v, p, c, B, rhs):
     return OK
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def galpha_coefficients(rho_inf):
     """(alpha_m, alpha_f, gamma, beta) of Chung & Hulbert (1993) for spectral radius rho_inf,
     in the convention where alpha weights the old step (physics.md section 2)."""
@@ -411,15 +464,32 @@ def galpha_coefficients(rho_inf):
     return am, af, gamma, beta
 
 
-@njit(cache=True)
-def step(u, v, a, acc, t, dt, p, c, rho_inf, tol, max_it, R, B):
-    """One generalized-alpha step from t to t + dt, in place. Returns (status, iterations).
-    Convergence: max |du| over positions / L and angles <= tol. On failure the state is garbage
-    and the caller restores it."""
+@njit(cache=True, nogil=True)
+def step(u, v, a, acc, t, dt, p, c, rho_inf, tol, max_it, R, B, chord, B2, piv):
+    """One generalized-alpha step from t to t + dt, in place, from the constant-acceleration
+    predictor. Returns (status, iterations). On failure the state is garbage and the caller
+    restores it. A step depends on the state at its start only (so a run cut into chunks gives
+    the same steps as one run).
+
+    ``chord`` False: Newton's method, a new Jacobian every iteration, stopped when the increment
+    max |du| (positions / L, angles) is <= tol (the accepted iterate is then far more accurate
+    than tol: quadratic convergence). The periodic-orbit tangent (:func:`orbit_run`) uses this.
+    ``B2`` and ``piv`` unused.
+
+    ``chord`` True (:func:`run`): the chord method (simplified Newton: the Jacobian of the first
+    iterate, factored once by :func:`band_factor` and reused; ``B2`` and ``piv`` scratch; Hairer
+    & Wanner, Solving ODEs II, section IV.8, the same iteration in implicit integrators), with
+    the same stopping rule. Its contraction theta = |d_k| / |d_(k-1)| is about the size of the
+    first increment, so the accepted iterate's error is about theta |d_k| << tol (measured:
+    trajectories within 1e-10 L of a 1e-13 solve after 40 s, as Newton's); a theta >= 1/2
+    re-factors the Jacobian at the current iterate. An iteration after the first costs an
+    assembly and two triangular solves instead of a factorization: ~1.4x faster steps, one
+    more iteration per step on average. (Stopping on the estimated error theta / (1 - theta)
+    |d_k| <= tol instead would save another 20 %, but lets errors of 1e-9 accumulate: 10x the
+    energy drift of the undamped test, tests/test_engine.py.)"""
     n = u.shape[0]
     L = p[P_L]
     am, af, gamma, beta = galpha_coefficients(rho_inf)
-    # predictor: acc_{n+1} = acc_n
     for k in range(n):
         if is_q(k):
             an = a[k]
@@ -431,11 +501,25 @@ def step(u, v, a, acc, t, dt, p, c, rho_inf, tol, max_it, R, B):
     cvv = gamma / (beta * dt)
     caa = (1.0 - am) / ((1.0 - af) * beta * dt * dt)
     t1 = t + dt
+    fresh = True
+    prev = 0.0
     for it in range(1, max_it + 1):
-        assemble(u, v, acc, t1, p, c, 1.0, cvv, caa, np.int64(0), R, B)
+        if chord and not fresh:
+            assemble(u, v, acc, t1, p, c, 1.0, cvv, caa, np.int64(0), R, B2)
+        else:
+            assemble(u, v, acc, t1, p, c, 1.0, cvv, caa, np.int64(0), R, B)
         for k in range(n):
             R[k] = -R[k]
-        st = band_solve(B, R, n)
+        if not chord:
+            st = band_solve(B, R, n)
+        elif fresh:
+            st = band_factor(B, piv, n)
+            if st == OK:
+                band_lu_solve(B, piv, R, n)
+            fresh = False
+        else:
+            st = OK
+            band_lu_solve(B, piv, R, n)
         if st != OK:
             return st, it
         err = 0.0
@@ -453,6 +537,9 @@ def step(u, v, a, acc, t, dt, p, c, rho_inf, tol, max_it, R, B):
                     err = e
         if err <= tol:
             return OK, it
+        if chord and it >= 2 and err >= 0.5 * prev:
+            fresh = True     # poor contraction: a new Jacobian at this iterate
+        prev = err
     return NEWTON_FAILED, max_it
 
 
@@ -490,7 +577,7 @@ class Record(NamedTuple):
     stats: np.ndarray
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _save(k, t, dyn, p, c, rec, e2):
     energies(dyn.u, dyn.v, p, c, e2)
     rec.t[k] = t
@@ -500,7 +587,7 @@ def _save(k, t, dyn, p, c, rec, e2):
     rec.e[k, 2], rec.e[k, 3], rec.e[k, 4] = dyn.work[0], dyn.work[1], dyn.work[2]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def run(dyn, model, t0, dt, n_steps, save_every, rec):
     """Integrate ``n_steps`` steps of size ``dt`` from ``t0``, in place on ``dyn``
     (:class:`Dynamic`), with the scene and controls of ``model`` (:class:`Model`), saving every
@@ -529,6 +616,8 @@ def run(dyn, model, t0, dt, n_steps, save_every, rec):
     e2 = np.empty(2)
     pw0 = np.empty(3)
     pw1 = np.empty(3)
+    B2 = np.empty((n, BW))
+    piv = np.empty(n, dtype=np.int64)
     stats[:] = 0
     t = t0
     powers(u, v, t, p, c, pw0)
@@ -551,7 +640,8 @@ def run(dyn, model, t0, dt, n_steps, save_every, rec):
             pa = pw0.copy()
             wk = work.copy()
             for _ in range(nsub):
-                st, its = step(u, v, a, acc, tt, h_sub, p, c, rho_inf, tol, max_it, R, B)
+                st, its = step(u, v, a, acc, tt, h_sub, p, c, rho_inf, tol, max_it, R, B,
+                               True, B2, piv)
                 stats[2] += its
                 if its > stats[4]:
                     stats[4] = its
@@ -593,7 +683,7 @@ def run(dyn, model, t0, dt, n_steps, save_every, rec):
 
 # ==================================================================================================
 # Tangent-linear propagation of the discrete time-T map (periodic orbits: rodsweep.solve.orbits).
-# Appended section (issue #14): new functions only; nothing above calls them or was changed.
+# The map is :func:`step` with ``chord`` False (Newton from the constant-acceleration predictor).
 #
 # One step of the map, z_n = (u, v, a, acc)_n -> z_{n+1}, is :func:`step` followed by
 # :func:`project_velocity`. Its derivative (Sanchez, Net, Garcia-Archilla & Simo 2004, J. Comput.
@@ -611,60 +701,7 @@ def run(dyn, model, t0, dt, n_steps, save_every, rec):
 # ==================================================================================================
 
 
-@njit(cache=True)
-def band_factor(B, piv, n):
-    """Banded LU with partial pivoting in place (the pivoting of :func:`band_solve`), keeping the
-    multipliers in the sub-diagonal slots of ``B`` and the row swaps in ``piv`` (int64, (n,)) so
-    that :func:`band_lu_solve` reuses the factors. Returns OK or SINGULAR."""
-    for k in range(n):
-        rmax = min(k + KL, n - 1)
-        cmax = min(k + KL + KU, n - 1)
-        pk = k
-        amax = abs(B[k, KL])
-        for r in range(k + 1, rmax + 1):
-            a = abs(B[r, k - r + KL])
-            if a > amax:
-                amax = a
-                pk = r
-        if not (amax > 0.0) or not math.isfinite(amax):
-            return SINGULAR
-        piv[k] = pk
-        if pk != k:
-            for col in range(k, cmax + 1):
-                tmp = B[k, col - k + KL]
-                B[k, col - k + KL] = B[pk, col - pk + KL]
-                B[pk, col - pk + KL] = tmp
-        d = B[k, KL]
-        for r in range(k + 1, rmax + 1):
-            lf = B[r, k - r + KL] / d
-            B[r, k - r + KL] = lf
-            if lf != 0.0:
-                for col in range(k + 1, cmax + 1):
-                    B[r, col - r + KL] -= lf * B[k, col - k + KL]
-    return OK
-
-
-@njit(cache=True)
-def band_lu_solve(B, piv, rhs, n):
-    """Solve A x = rhs in place with the factors of :func:`band_factor`."""
-    for k in range(n):
-        pk = piv[k]
-        if pk != k:
-            tmp = rhs[k]
-            rhs[k] = rhs[pk]
-            rhs[pk] = tmp
-        rmax = min(k + KL, n - 1)
-        for r in range(k + 1, rmax + 1):
-            rhs[r] -= B[r, k - r + KL] * rhs[k]
-    for k in range(n - 1, -1, -1):
-        s = rhs[k]
-        cmax = min(k + KL + KU, n - 1)
-        for col in range(k + 1, cmax + 1):
-            s -= B[k, col - k + KL] * rhs[col]
-        rhs[k] = s / B[k, KL]
-
-
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def band_matvec(B, x, y, n):
     """y = A x for an assembled (not factored) band ``B``."""
     for r in range(n):
@@ -674,7 +711,7 @@ def band_matvec(B, x, y, n):
         y[r] = s
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def follower_dR(u, p, c, out):
     """out = dR/d(sigma F) at fixed state (the residual of :func:`assemble` is affine in it)."""
     N = c[C_N]
@@ -691,14 +728,14 @@ def follower_dR(u, p, c, out):
             out[5 * i + 1] += h2 * math.sin(th)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _proj_weights(j, N, bc0, bcL, m, h):
     w0 = 0.0 if (j == 0 and bc0 != BC_FREE) else 1.0 / (m * (h if j > 0 else 0.5 * h))
     w1 = 0.0 if (j == N - 1 and bcL != BC_FREE) else 1.0 / (m * (h if j + 1 < N else 0.5 * h))
     return w0, w1
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def proj_factor(u, v, p, c, B, piv, y):
     """Factor G W G^T of :func:`project_velocity` at configuration ``u`` into (B, piv) and solve
     (G W G^T) y = G v (``v`` with its fixed-end slots already zero). Returns a status."""
@@ -756,7 +793,7 @@ class Tape(NamedTuple):
     stats: np.ndarray
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def orbit_run(dyn, model, dt, n_steps, tape):
     """``n_steps`` steps of size ``dt`` from t = 0 in place on ``dyn`` (:class:`Dynamic`; work is
     not accumulated), exactly the map of :func:`run` without sub-step retries (a failed step
@@ -771,6 +808,7 @@ def orbit_run(dyn, model, dt, n_steps, tape):
     caa = (1.0 - am) / ((1.0 - af) * beta * dt * dt)
     R = np.empty(n)
     B = np.empty((n, BW))
+    no_piv = np.empty(0, dtype=np.int64)   # step's chord-mode scratch, unused here
     qp = np.empty(n)
     stats = tape.stats
     stats[:] = 0
@@ -785,7 +823,8 @@ def orbit_run(dyn, model, dt, n_steps, tape):
             if is_q(k):
                 ap = (acc[k] - am * a[k]) / (1.0 - am)
                 qp[k] = u[k] + dt * v[k] + dt * dt * ((0.5 - beta) * a[k] + beta * ap)
-        st, its = step(u, v, a, acc, t, dt, p, c, rho_inf, tol, max_it, R, B)
+        st, its = step(u, v, a, acc, t, dt, p, c, rho_inf, tol, max_it, R, B, False, B,
+                       no_piv)
         stats[2] += its
         if its > stats[3]:
             stats[3] = its
@@ -819,7 +858,7 @@ def orbit_run(dyn, model, dt, n_steps, tape):
         stats[1] = s + 1
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def orbit_tangent(tape, p, c, rho_inf, dt, n_steps, dz, ddt, dsf):
     """Propagate k tangent directions through the recorded steps, in place: ``dz`` (k, 4, n)
     holds (du, dv, da, dacc) (force slots ignored on input, du's force slots hold dn on output),

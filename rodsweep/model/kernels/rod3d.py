@@ -74,33 +74,33 @@ OK, NEWTON_FAILED, NOT_FINITE, SINGULAR = 0, 1, 2, 3
 BLK = 11     # unknowns per segment
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def n_unknowns(N):
     return BLK * N + 7
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def node(i):
     return 2 + BLK * i
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def quat(j):
     return 5 + BLK * j
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def is_q(k, n):
     """True for position/quaternion slots, False for multiplier slots."""
     return 2 <= k < n - 2 and (k - 2) % BLK < 7
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _add(B, r, col, val):
     B[r, col - r + KL] += val
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _gmat(x, o, G):
     """G(p) (3x4) with G(p) q = vec(conj(p) q), p = x[o:o+4]."""
     p0, p1, p2, p3 = x[o], x[o + 1], x[o + 2], x[o + 3]
@@ -109,7 +109,7 @@ def _gmat(x, o, G):
     G[2, 0], G[2, 1], G[2, 2], G[2, 3] = -p3, p2, -p1, p0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _dmat(x, o, D):
     """D(p) = d d3/dp (3x4), d3(p) = (p0^2+p1^2-p2^2-p3^2, 2(p1p2+p0p3), 2(p1p3-p0p2))."""
     p0, p1, p2, p3 = x[o], x[o + 1], x[o + 2], x[o + 3]
@@ -118,7 +118,7 @@ def _dmat(x, o, D):
     D[2, 0], D[2, 1], D[2, 2], D[2, 3] = -2 * p2, 2 * p3, -2 * p0, 2 * p1
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _d3(x, o, out):
     p0, p1, p2, p3 = x[o], x[o + 1], x[o + 2], x[o + 3]
     out[0] = p0 * p0 + p1 * p1 - p2 * p2 - p3 * p3
@@ -126,7 +126,7 @@ def _d3(x, o, out):
     out[2] = 2.0 * (p1 * p3 - p0 * p2)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _rm(z0, z1, z2, M):
     """4x4 matrix of q -> q o (0, z) (right multiplication by a pure quaternion; antisymmetric)."""
     M[0, 0], M[0, 1], M[0, 2], M[0, 3] = 0.0, -z0, -z1, -z2
@@ -135,7 +135,7 @@ def _rm(z0, z1, z2, M):
     M[3, 0], M[3, 1], M[3, 2], M[3, 3] = z2, z1, -z0, 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _gtwg(Ga, w, Gb, coef, B, r0, c0):
     """B[r0:r0+4, c0:c0+4] += coef Ga^T diag(w) Gb."""
     for a in range(4):
@@ -147,7 +147,7 @@ def _gtwg(Ga, w, Gb, coef, B, r0, c0):
                 _add(B, r0 + a, c0 + b, coef * s)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _joint(pa, pb, cb, Bw, qa, qb, va, vb, ck, R, B, Ga, Gb, M):
     """Bending/twist energy cb w^T diag(Bw) w of w = G(pa) pb: gradient into R and ck * Hessian
     into B for the rows/columns of the variable quaternions (qa if va, qb if vb)."""
@@ -181,14 +181,14 @@ def _joint(pa, pb, cb, Bw, qa, qb, va, vb, ck, R, B, Ga, Gb, M):
                         _add(B, qb + a, qa + b, ck * c2 * M[a, b])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _pulse(t, p):
     if p[P_PAMP] != 0.0 and 0.0 < p[P_PDUR] and t < p[P_PDUR]:
         return p[P_PAMP] * math.sin(math.pi * t / p[P_PDUR])
     return 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _drag_force(vx, vy, vz, tx, ty, tz, cn, ct, law, F, Fv, Ft):
     """Drag per length with sign reversed (the residual's -f_D) of velocity v at unit tangent t,
     into F (3); Fv = dF/dv, Ft = dF/dt (3x3)."""
@@ -219,7 +219,7 @@ def _drag_force(vx, vy, vz, tx, ty, tz, cn, ct, law, F, Fv, Ft):
             Ft[a, a] += -cn * an * ut + ct * aut * ut
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def assemble(u, v, acc, t, p, c, ck, cv, ca, mode, R, B):
     """Residual ``R`` and Jacobian ``ck dR/du + cv dR/dv + ca dR/dacc`` into band ``B``.
 
@@ -451,7 +451,7 @@ def assemble(u, v, acc, t, p, c, ck, cv, ca, mode, R, B):
                 _add(B, k0 + a, k0 + a, cl)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def band_solve(B, rhs, n):
     """Solve A x = rhs in place by banded Gaussian elimination with partial pivoting (as rod2d),
     tracking each row's last nonzero column so that updates skip the empty part of the band
@@ -505,7 +505,7 @@ def band_solve(B, rhs, n):
     return OK
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _omega(u, v, q, out):
     """Body angular velocity Omega = 2 G(p) p' (reference components)."""
     p0, p1, p2, p3 = u[q], u[q + 1], u[q + 2], u[q + 3]
@@ -515,7 +515,7 @@ def _omega(u, v, q, out):
     out[2] = 2.0 * (-p3 * w0 + p2 * w1 - p1 * w2 + p0 * w3)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _wvec(x, a, y, b, out):
     """vec(conj(x[a:a+4]) y[b:b+4])."""
     p0, p1, p2, p3 = x[a], x[a + 1], x[a + 2], x[a + 3]
@@ -525,7 +525,7 @@ def _wvec(x, a, y, b, out):
     out[2] = -p3 * q0 + p2 * q1 - p1 * q2 + p0 * q3
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def energies(u, v, p, c, out):
     """out[0] = bending + twist energy E_B, out[1] = kinetic energy E_K (translation +
     rotation), J; E_B is the exact potential of :func:`assemble`'s moments."""
@@ -558,7 +558,7 @@ def energies(u, v, p, c, out):
     out[1] = ek
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def powers(u, v, t, p, c, out):
     """Power of the external loads, W: out[0] follower, out[1] drag (<= 0), out[2] perturbation."""
     N = c[C_N]
@@ -600,7 +600,7 @@ def powers(u, v, t, p, c, out):
     out[2] = pp
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def initial_acceleration(u, v, t, p, c, R, B, acc):
     """Consistent acc(0) and multipliers for a state (u, v) on the constraints: one solve of the
     acceleration-level system. Returns status."""
@@ -620,7 +620,7 @@ def initial_acceleration(u, v, t, p, c, R, B, acc):
     return OK
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _wquat(u, q, Jw, jbar, c4, W, G):
     """Inverse mass of a unit quaternion's velocity, regularized along p:
     W = (p p^T / jbar + G^T diag(1/J) G) / (4h) (the 4x4 map [p^T; G] is orthogonal);
@@ -634,7 +634,7 @@ def _wquat(u, q, Jw, jbar, c4, W, G):
             W[a, b] = s / c4
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def project_velocity(u, v, p, c, B, rhs):
     """Post-stabilization of the velocities (Ascher, Chin, Petzold & Reich 1995): v <- v - W C^T
     (C W C^T)^{-1} C v, the W-orthogonal projection (W the inverse mass, regularized along p) onto
@@ -750,7 +750,7 @@ def project_velocity(u, v, p, c, B, rhs):
     return OK
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def galpha_coefficients(rho_inf):
     """(alpha_m, alpha_f, gamma, beta) of Chung & Hulbert (1993), alpha weighting the old step."""
     am = (2.0 * rho_inf - 1.0) / (rho_inf + 1.0)
@@ -760,7 +760,7 @@ def galpha_coefficients(rho_inf):
     return am, af, gamma, beta
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def step(u, v, a, acc, t, dt, p, c, rho_inf, tol, max_it, R, B):
     """One generalized-alpha step from t to t + dt in place (as rod2d). Returns (status, its).
     Convergence: max |du| over positions / L and quaternion components <= tol."""
@@ -836,7 +836,7 @@ class Record(NamedTuple):
     stats: np.ndarray
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _save(k, t, dyn, p, c, rec, e2):
     energies(dyn.u, dyn.v, p, c, e2)
     rec.t[k] = t
@@ -846,7 +846,7 @@ def _save(k, t, dyn, p, c, rec, e2):
     rec.e[k, 2], rec.e[k, 3], rec.e[k, 4] = dyn.work[0], dyn.work[1], dyn.work[2]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def run(dyn, model, t0, dt, n_steps, save_every, rec):
     """Integrate ``n_steps`` steps of size ``dt`` from ``t0`` in place on ``dyn`` with the
     parameters and controls of ``model``, saving every ``save_every`` steps into ``rec`` (sample
