@@ -275,6 +275,34 @@ def test_band_solve_matches_dense_solve():
     x = b.copy()
     assert K.band_solve(B.copy(), x, n) == K.OK
     assert np.allclose(x, np.linalg.solve(dense, b), rtol=1e-10, atol=1e-12)
+    # the same factors through band_factor / band_lu_solve (the chord iterations of a step)
+    F, piv, y = B.copy(), np.empty(n, dtype=np.int64), b.copy()
+    assert K.band_factor(F, piv, n) == K.OK
+    K.band_lu_solve(F, piv, y, n)
+    assert np.allclose(y, x, rtol=1e-12, atol=1e-14)
+
+
+@pytest.mark.parametrize("p", [1, 2, 3])
+def test_spd_band_solve_matches_dense_solve_and_refuses_indefinite(p):
+    """Banded Cholesky (the velocity projection's solve) against a dense solve; a matrix that
+    is not positive definite is SINGULAR, not a wrong answer."""
+    rng = np.random.default_rng(p)
+    n = 24
+    A = np.zeros((n, n))
+    for i in range(n):
+        for j in range(max(0, i - p), i + 1):
+            A[i, j] = A[j, i] = rng.standard_normal()
+    A += (np.abs(A).sum(axis=1).max() + 1.0) * np.eye(n)
+    B = np.zeros((n, K.BW))
+    for i in range(n):
+        for j in range(max(0, i - p), min(n, i + p + 1)):
+            B[i, j - i + K.KL] = A[i, j]
+    b = rng.standard_normal(n)
+    x = b.copy()
+    assert K.spd_band_solve(B.copy(), x, n, np.int64(p)) == K.OK
+    assert np.allclose(x, np.linalg.solve(A, b), rtol=1e-12, atol=1e-14)
+    B[n // 2, K.KL] = -1.0
+    assert K.spd_band_solve(B, b.copy(), n, np.int64(p)) == K.SINGULAR
 
 
 # ---------------------------------------------------------------- bad input

@@ -53,6 +53,10 @@ BW = 2 * KL + KU + 1
 
 # status codes of a step / a run
 OK, NEWTON_FAILED, NOT_FINITE, SINGULAR = 0, 1, 2, 3
+#: a chord iteration that contracts the increment by less than this re-factors the Jacobian
+#: (measured on rest-protocol runs under Stokes drag, 5 Newton iterations per step: 1/2 took
+#: 12 chord iterations per step and was 1.3x slower than Newton, 1/32 is 1.16x faster)
+CHORD_THETA = 1.0 / 32.0
 
 
 @njit(cache=True, nogil=True)
@@ -315,6 +319,41 @@ def band_lu_solve(B, piv, rhs, n):
 
 
 @njit(cache=True, nogil=True)
+def spd_band_solve(B, rhs, n, p):
+    """Solve A x = rhs in place for a symmetric positive definite A of half-bandwidth ``p`` <=
+    KL (stored as by :func:`_add`; only its lower band is read) by banded Cholesky, A = L L^T
+    (Golub & Van Loan, Matrix Computations, 4th ed., algorithm 4.3.5), L overwriting the lower
+    band of ``B``. About n p^2 operations instead of the n KL (KL + KU) of :func:`band_solve`:
+    the velocity projection's G W G^T has p = 2. Returns OK, or SINGULAR for a pivot that is not
+    positive (A not positive definite)."""
+    for k in range(n):
+        j0 = max(0, k - p)
+        s = B[k, KL]
+        for j in range(j0, k):
+            s -= B[k, j - k + KL] ** 2
+        if not (s > 0.0) or not math.isfinite(s):
+            return SINGULAR
+        d = math.sqrt(s)
+        B[k, KL] = d
+        for i in range(k + 1, min(k + p, n - 1) + 1):
+            s = B[i, k - i + KL]
+            for j in range(max(0, i - p), k):
+                s -= B[i, j - i + KL] * B[k, j - k + KL]
+            B[i, k - i + KL] = s / d
+    for k in range(n):                       # L y = rhs
+        s = rhs[k]
+        for j in range(max(0, k - p), k):
+            s -= B[k, j - k + KL] * rhs[j]
+        rhs[k] = s / B[k, KL]
+    for k in range(n - 1, -1, -1):           # L^T x = y
+        s = rhs[k]
+        for i in range(k + 1, min(k + p, n - 1) + 1):
+            s -= B[i, k - i + KL] * rhs[i]
+        rhs[k] = s / B[k, KL]
+    return OK
+
+
+@njit(cache=True, nogil=True)
 def energies(u, v, p, c, out):
     """out[0] = bending energy E_B, out[1] = kinetic energy E_K (translation + rotation), J.
     E_B = sum EI (th_i - th_{i-1})^2 / (2h) (+ EI (th - th_clamp)^2 / h per clamp), consistent
@@ -435,7 +474,7 @@ def project_velocity(u, v, p, c, B, rhs):
             _add(B, r1, r1 + 2, -w1)
             _add(B, r0 + 2, r0, -w1)
             _add(B, r1 + 2, r1, -w1)
-    st = band_solve(B, rhs, n)
+    st = spd_band_solve(B, rhs, n, np.int64(2))
     if st != OK:
         return st
     for j in range(N):
@@ -481,10 +520,10 @@ def step(u, v, a, acc, t, dt, p, c, rho_inf, tol, max_it, R, B, chord, B2, piv):
     & Wanner, Solving ODEs II, section IV.8, the same iteration in implicit integrators), with
     the same stopping rule. Its contraction theta = |d_k| / |d_(k-1)| is about the size of the
     first increment, so the accepted iterate's error is about theta |d_k| << tol (measured:
-    trajectories within 1e-10 L of a 1e-13 solve after 40 s, as Newton's); a theta >= 1/2
-    re-factors the Jacobian at the current iterate. An iteration after the first costs an
-    assembly and two triangular solves instead of a factorization: ~1.4x faster steps, one
-    more iteration per step on average. (Stopping on the estimated error theta / (1 - theta)
+    trajectories within 1e-10 L of a 1e-13 solve after 40 s, as Newton's); a theta >=
+    CHORD_THETA re-factors the Jacobian at the current iterate. An iteration after the first
+    costs an assembly and two triangular solves instead of a factorization: 1.2-1.4x faster
+    steps, one more iteration per step on average. (Stopping on the estimated error theta / (1 - theta)
     |d_k| <= tol instead would save another 20 %, but lets errors of 1e-9 accumulate: 10x the
     energy drift of the undamped test, tests/test_engine.py.)"""
     n = u.shape[0]
@@ -537,8 +576,8 @@ def step(u, v, a, acc, t, dt, p, c, rho_inf, tol, max_it, R, B, chord, B2, piv):
                     err = e
         if err <= tol:
             return OK, it
-        if chord and it >= 2 and err >= 0.5 * prev:
-            fresh = True     # poor contraction: a new Jacobian at this iterate
+        if chord and it >= 2 and err >= CHORD_THETA * prev:
+            fresh = True     # slow contraction: a new Jacobian at this iterate
         prev = err
     return NEWTON_FAILED, max_it
 
