@@ -42,7 +42,7 @@ from joblib.externals.loky import get_reusable_executor
 from rich.console import Console
 from rich.text import Text
 
-from rodsweep import limits, studies
+from rodsweep import limits, slots, studies
 from rodsweep.progress import describe, results_table
 from rodsweep.progress import progress as show_progress
 from rodsweep.config import Study
@@ -373,7 +373,8 @@ def run_study(study: Study, *, out: str | Path | None = None, jobs: int = 2, bac
                                          else backend),
                                      **(info.attrs() if hasattr(info, "attrs") else {}))
                 warm_workers(partial(studies.call_warm_up, warm_up, points, study.model.model))
-                _sweep(writer, spec, study, cost_order(points, todo), points, console, quiet, sig)
+                _sweep(writer, spec, study, cost_order(points, todo), points, console, quiet, sig,
+                       lend=lender(backend, jobs))
         except KeyboardInterrupt:
             sig.stop_raising()
         except BaseException as exc:
@@ -431,18 +432,48 @@ def _finish(writer: SweepWriter, sig: _Signals, t0: float, reason: str | None) -
         writer.close()
 
 
-def _sweep(writer, spec, study, todo, points, console, quiet, sig):
+def lender(backend: str, jobs: int):
+    """``lend(running) -> folder or None``: the sweep's idle-slot tokens (:mod:`rodsweep.slots`)
+    for ``running`` points still to finish: ``jobs`` - ``running`` of them on local workers,
+    ``jobs`` - 1 in-process (the parent runs one point at a time), none on Dask (workers on
+    other machines) or with one job. ``lend.close()`` removes the folder."""
+    if jobs < 2 or backend == "dask":
+        lend = lambda running: None   # noqa: E731
+        lend.close = lambda: None
+        return lend
+    pool = slots.SlotPool()
+
+    def lend(running: int) -> str:
+        pool.lend(jobs - 1 if backend == "sequential" else max(0, jobs - running))
+        return str(pool.root)
+    lend.close = pool.close
+    return lend
+
+
+def _sweep(writer, spec, study, todo, points, console, quiet, sig, lend):
     flat = spec.name == "simulate" and len(points) == 1
     known = set(writer.columns) - {"run_id", *spec.point_axes, "status", "message", "wall_s"}
+    left = len(todo)
+    slot_dir = lend(left)
+    spec_runs = [0, 0]
     with show_progress(console, spec.name, len(todo), quiet) as progress:
         results = Parallel(return_as="generator_unordered", batch_size=1)(
             delayed(studies.run_one)(i, spec.run_point, points[i], study.model, spec.warm_up,
-                                     os.getpid()) for i in todo)
+                                     os.getpid(), slot_dir) for i in todo)
         starts: dict[int, dict] = {}
         try:
             for idx, row, arrays in results:
+                left -= 1
+                lend(left)
                 note, units = row.pop("_log", None), row.pop("_units", None)
                 start = row.pop("_start", None)
+                spec_row = row.pop("_spec", None)
+                if spec_row is not None:
+                    spec_runs[0] += spec_row[0]
+                    spec_runs[1] += spec_row[1]
+                    with sig.deferred():
+                        writer.set_attrs(speculative_runs=spec_runs[0],
+                                         speculative_wasted=spec_runs[1])
                 if start is not None:
                     starts[start.pop("pid")] = start
                     with sig.deferred():
@@ -470,6 +501,7 @@ def _sweep(writer, spec, study, todo, points, console, quiet, sig):
                     results.close()
                 except Exception:  # noqa: BLE001 - closing the generator after an interruption
                     pass
+            lend.close()
 
 
 def worker_start_attrs(starts: dict[int, dict]) -> dict:

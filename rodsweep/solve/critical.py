@@ -71,6 +71,7 @@ from rodsweep.model.state import rest_state
 from rodsweep.solve.branches import state_at_force, static_branch
 from rodsweep.solve.integrate import integrate
 from rodsweep.solve.roots import brent_root
+from rodsweep.solve.speculate import Speculator
 from rodsweep.solve.stability import spectrum
 
 A_BIG = 0.02
@@ -114,11 +115,13 @@ def _point_index(N: int) -> int:
 
 def classify(scene: Scene, u_start: np.ndarray, *, solver: Solver, t_end: float, t_max: float,
              save_dt: float, start: str = "base-under-F", state=None, centre: bool = False,
-             ramp: float = 0.0) -> RunEvidence:
+             ramp: float = 0.0, stop=None) -> RunEvidence:
     """Integrate and classify one run at ``scene.F`` (see the module docstring).
     ``state`` continues an earlier run (the downward sweep) instead of starting at rest.
     ``centre``: measure the motion about its own centre (rest protocol) instead of the start;
-    ``ramp``: raise F linearly from 0 over this many seconds (staircase of RAMP_STAIR stairs)."""
+    ``ramp``: raise F linearly from 0 over this many seconds (staircase of RAMP_STAIR stairs).
+    ``stop``: a callable checked before each chunk; when it is True the run ends with the
+    verdict "cancelled" (a speculative run nobody wants any more)."""
     T = scene.rod.time_scale
     L = scene.rod.L
     sig_tol = 0.002 / T
@@ -154,6 +157,8 @@ def classify(scene: Scene, u_start: np.ndarray, *, solver: Solver, t_end: float,
                 break
         t_goal = max(t_goal, st.t + solver.dt)
     while True:
+        if stop is not None and stop():
+            return RunEvidence(scene.F, "cancelled", start=start)
         if first or tr.ok:   # (a failed ramp goes straight to the verdict)
             tr = integrate(scene, st, solver=solver, t_end=t_goal, save_dt=save_dt,
                            s_points=(SIGNAL_S,), init=first)
@@ -376,7 +381,7 @@ def _halve(run, lo, hi, ev_lo, ev_hi, status, rtol):
 
 def bisect_threshold(scene: Scene, base_u: np.ndarray, *, solver: Solver, bracket: tuple,
                      rtol: float, F_max: float, t_end: float, t_max: float, save_dt: float,
-                     downward: bool = False, seed: float | None = None) -> Threshold:
+                     downward: bool = False, seed: float | None = None, spare=None) -> Threshold:
     """The ``static`` protocol: F_cr by bisection on F over classified time integrations, each
     started from the static state under F on the continued branch (see the module docstring),
     expanding ``bracket`` when it does not straddle the threshold (down by halves to
@@ -385,7 +390,9 @@ def bisect_threshold(scene: Scene, base_u: np.ndarray, *, solver: Solver, bracke
     doubling steps until its ends disagree (:func:`_bisect`): 4 runs when the prediction holds. When the
     run at a midpoint is undecided, the point a quarter of the way up is tried instead; a second
     undecided run stops the bisection with status "undecided" and the bracket so far (every
-    run, undecided ones included, is kept as evidence)."""
+    run, undecided ones included, is kept as evidence). ``spare``: idle CPU slots on which the
+    runs the search may ask for next are started early (:mod:`rodsweep.solve.speculate`; the
+    result does not depend on them)."""
     branch = static_branch(scene, base_u, F_max=F_max, stop_at_fold=True)
     near = None
     if branch.folds:
@@ -394,19 +401,15 @@ def bisect_threshold(scene: Scene, base_u: np.ndarray, *, solver: Solver, bracke
         k0 = max(branch.first_segment() - 1, 0)
         near = static_branch(scene, branch.u[k0], F0=float(branch.F[k0]), F_max=F_max,
                              ds=0.02, max_ds=0.02, stop_at_fold=True, max_points=400)
-    runs: list[RunEvidence] = []
-
-    def run(F):
+    def evaluate(F, stop):
         br = near if near is not None and F > near.F[0] else branch
         u = state_at_force(scene, base_u, F, branch=br)
         sc = scene.with_(F=F)
-        ev = classify(sc, u if u is not None else base_u, solver=solver, t_end=t_end,
-                      t_max=t_max, save_dt=save_dt,
-                      start="base-under-F" if u is not None else "base-at-F0")
-        runs.append(ev)
-        return ev
+        return classify(sc, u if u is not None else base_u, solver=solver, t_end=t_end,
+                        t_max=t_max, save_dt=save_dt,
+                        start="base-under-F" if u is not None else "base-at-F0", stop=stop)
 
-    r = _bisect(run, bracket, rtol, F_max, seed)
+    r, runs = _search(evaluate, bracket, rtol, F_max, seed, spare)
     if r.message:
         return _no_threshold(r, F_max, runs)
     kind = "undecided" if r.status != "ok" else (
@@ -418,22 +421,20 @@ def bisect_threshold(scene: Scene, base_u: np.ndarray, *, solver: Solver, bracke
 
 def rest_threshold(scene: Scene, base_u: np.ndarray, *, solver: Solver, bracket: tuple,
                    rtol: float, F_max: float, t_end: float, t_max: float, save_dt: float,
-                   ramp: float, downward: bool, seed: float | None = None) -> Threshold:
+                   ramp: float, downward: bool, seed: float | None = None,
+                   spare=None) -> Threshold:
     """The ``rest`` protocol (the paper's): the bisection of :func:`bisect_threshold` (wide or
     ``seed``-ed start), every run starting from the F = 0 base state ``base_u`` at rest with the
     follower force switched on at t = 0 (``ramp`` = 0) or ramped over ``ramp`` s. Verdicts and
     the onset kind come from each run's own motion (module docstring); no continuation is
-    computed (a seed from the linear method is the caller's choice)."""
-    runs: list[RunEvidence] = []
+    computed (a seed from the linear method is the caller's choice). ``spare``: as in
+    :func:`bisect_threshold`."""
+    def evaluate(F, stop):
+        return classify(scene.with_(F=F), base_u, solver=solver, t_end=t_end, t_max=t_max,
+                        save_dt=save_dt, start="rest" if ramp == 0 else f"rest, ramp {ramp:g} s",
+                        centre=True, ramp=ramp, stop=stop)
 
-    def run(F):
-        ev = classify(scene.with_(F=F), base_u, solver=solver, t_end=t_end, t_max=t_max,
-                      save_dt=save_dt, start="rest" if ramp == 0 else f"rest, ramp {ramp:g} s",
-                      centre=True, ramp=ramp)
-        runs.append(ev)
-        return ev
-
-    r = _bisect(run, bracket, rtol, F_max, seed)
+    r, runs = _search(evaluate, bracket, rtol, F_max, seed, spare)
     if r.message:
         th = _no_threshold(r, F_max, runs)
         if r.message == "none" and any(ev.motion == "snap" for ev in runs):
@@ -443,6 +444,23 @@ def rest_threshold(scene: Scene, base_u: np.ndarray, *, solver: Solver, bracket:
         "hopf" if r.ev_hi.motion == "growth" else "jump")
     return _finish(scene, r, kind, F_max, runs, downward,
                    solver=solver, t_end=t_end, t_max=t_max, save_dt=save_dt)
+
+
+def _search(evaluate, bracket, rtol, F_max, seed, spare) -> tuple[_Search, list]:
+    """:func:`_bisect` over ``evaluate(F, stop) -> RunEvidence``; returns the search and its
+    runs in the order it asked for them. With ``spare`` slots the runs it may ask for next are
+    computed ahead (:class:`rodsweep.solve.speculate.Speculator`), the verdict expected from
+    the seed first (stable below it, flapping above)."""
+    runs: list[RunEvidence] = []
+    prefer = None if seed is None else (lambda F: "flapping" if F > seed else "stable")
+    with Speculator(evaluate, lambda run: _bisect(run, bracket, rtol, F_max, seed), spare,
+                    prefer=prefer) as spec:
+        def run(F):
+            ev = spec.get(F)
+            runs.append(ev)
+            return ev
+        r = _bisect(run, bracket, rtol, F_max, seed)
+    return r, runs
 
 
 def _no_threshold(r: _Search, F_max, runs):

@@ -36,6 +36,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rodsweep import slots
+
 KINDS = ("f8", "i8", "str")
 CATEGORICAL_AXES = ("bc", "direction", "drag", "method")
 NUMERIC_AXES = ("slack", "F")
@@ -85,7 +87,8 @@ def call_warm_up(warm_up, points: list[dict], model: str):
 _started = False
 
 
-def run_one(idx: int, run_point: str, point: dict, study, warm_up: str, parent_pid: int):
+def run_one(idx: int, run_point: str, point: dict, study, warm_up: str, parent_pid: int,
+            slot_dir: str | None = None):
     """Run one point (in a worker process or in the sweep's own); never raises an Exception.
     Returns ``(idx, row, arrays)``.
 
@@ -95,7 +98,9 @@ def run_one(idx: int, run_point: str, point: dict, study, warm_up: str, parent_p
     start-up, returned as ``row["_start"]``: ``import_cpu_s`` (CPU seconds of the process before
     the task: interpreter, joblib, the pickled study), ``study_import_s`` (importing the study
     module: numpy/scipy/numba and the kernels' modules) and ``kernels_s`` (loading the compiled
-    kernels from numba's cache, by the study's warm-up)."""
+    kernels from numba's cache, by the study's warm-up). ``slot_dir``: the sweep's idle-slot
+    tokens (:mod:`rodsweep.slots`), which the point's searches may use; the point's speculative
+    runs are returned as ``row["_spec"]`` = (started, wasted)."""
     global _started
     t0 = time.perf_counter()
     start = None
@@ -113,6 +118,7 @@ def run_one(idx: int, run_point: str, point: dict, study, warm_up: str, parent_p
         t0 = time.perf_counter()
     _started = True
     arrays = None
+    slots.current = spare = slots.Slots(slot_dir) if slot_dir else None
     try:
         out = resolve(run_point)(dict(point), study)
         if not isinstance(out, dict):
@@ -123,7 +129,11 @@ def run_one(idx: int, run_point: str, point: dict, study, warm_up: str, parent_p
     except Exception as exc:  # noqa: BLE001 - a failing point is a recorded status, by design
         row = {"status": "failed", "message": f"{type(exc).__name__}: {exc}"}
         arrays = None
+    finally:
+        slots.current = None
     row["wall_s"] = time.perf_counter() - t0
+    if spare is not None and spare.speculated:
+        row["_spec"] = (spare.speculated, spare.wasted)
     if start is not None:
         row["_start"] = start
     return idx, row, arrays

@@ -12,6 +12,7 @@ import json
 import math
 from dataclasses import replace
 
+from rodsweep import slots
 from rodsweep.schema import StudyFile
 from rodsweep.solve.critical import (bisect_threshold, crossing_force, fold_force,
                                      rest_threshold, richardson)
@@ -125,9 +126,11 @@ def _bisection_row(point, study, scene, eq, solver, refine) -> dict:
                   downward=force.downward)
 
     def threshold(start, sc, u, slv, at):
+        # idle cores of the sweep (rodsweep.slots) start the runs the search may ask for next
         if start == "rest":
-            return rest_threshold(sc, u, solver=slv, ramp=force.ramp, seed=at, **common)
-        return bisect_threshold(sc, u, solver=slv, seed=at, **common)
+            return rest_threshold(sc, u, solver=slv, ramp=force.ramp, seed=at,
+                                  spare=slots.current, **common)
+        return bisect_threshold(sc, u, solver=slv, seed=at, spare=slots.current, **common)
 
     found = {s: threshold(s, scene, eq.u, solver, seed) for s in starts}
     th = found[starts[0]]
