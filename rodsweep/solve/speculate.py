@@ -101,22 +101,27 @@ class Speculator:
             return self.evaluate(F, _never)
         with self._lock:
             self._asked.add(F)
-            new = F not in self._done and F not in self._running and F not in self._errors
-            if new and self._own is None:
-                self._start(F, token=None)
-        if new and self._own != F and F not in self._running:
-            # the own slot runs a guess: F takes a spare slot, else runs beside it
-            token = self.spare.acquire()
-            with self._lock:
-                self._start(F, token=token, own=token is None)
         while True:
-            self._fill()
             with self._lock:
                 if F in self._done:
                     return self._done[F]
                 if F in self._errors:
                     raise self._errors[F]
-                self._changed.wait(POLL_S)
+                if F not in self._running and self._own is None:
+                    self._start(F, token=None)
+            if F not in self._running:
+                # the own slot runs a guess: F takes a spare slot, else runs beside it
+                token = self.spare.acquire()
+                with self._lock:
+                    if F in self._running or F in self._done or F in self._errors:
+                        if token is not None:
+                            self.spare.release(token)
+                    else:
+                        self._start(F, token=token, own=False)
+            self._fill()
+            with self._lock:
+                if F not in self._done and F not in self._errors and F in self._running:
+                    self._changed.wait(POLL_S)
 
     # ----------------------------------------------------------------------------- internals
     def _start(self, F: float, token, own: bool = True) -> None:
