@@ -243,7 +243,7 @@ def _run2d(sc, u0, N, dt, n_steps, every, rho_inf=0.8):
     t = 0.0
     for s in range(n_steps):
         st, _ = K2.step(u, v, a, acc, t, dt, p, c, rho_inf, 1e-10, 12, R, B, False, B,
-                        np.empty(0, dtype=np.int64))
+                        np.empty(0, dtype=np.int64), np.zeros(2))
         assert st == K2.OK
         K2.project_velocity(u, v, p, c, B, R)
         t += dt

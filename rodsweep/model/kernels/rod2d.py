@@ -57,6 +57,9 @@ OK, NEWTON_FAILED, NOT_FINITE, SINGULAR = 0, 1, 2, 3
 #: (measured on rest-protocol runs under Stokes drag, 5 Newton iterations per step: 1/2 took
 #: 12 chord iterations per step and was 1.3x slower than Newton, 1/32 is 1.16x faster)
 CHORD_THETA = 1.0 / 32.0
+#: a step starts from the previous step's factors when that step took at most this many
+#: iterations (a nearly linear motion: small runs near a threshold, the straight cantilever)
+REUSE_ITS = 2
 
 
 @njit(cache=True, nogil=True)
@@ -504,7 +507,7 @@ def galpha_coefficients(rho_inf):
 
 
 @njit(cache=True, nogil=True)
-def step(u, v, a, acc, t, dt, p, c, rho_inf, tol, max_it, R, B, chord, B2, piv):
+def step(u, v, a, acc, t, dt, p, c, rho_inf, tol, max_it, R, B, chord, B2, piv, lu):
     """One generalized-alpha step from t to t + dt, in place, from the constant-acceleration
     predictor. Returns (status, iterations). On failure the state is garbage and the caller
     restores it. A step depends on the state at its start only (so a run cut into chunks gives
@@ -540,7 +543,9 @@ def step(u, v, a, acc, t, dt, p, c, rho_inf, tol, max_it, R, B, chord, B2, piv):
     cvv = gamma / (beta * dt)
     caa = (1.0 - am) / ((1.0 - af) * beta * dt * dt)
     t1 = t + dt
-    fresh = True
+    # the factors in B of an earlier step of this size, when that step was nearly linear
+    fresh = not (chord and lu[0] == dt and lu[1] <= REUSE_ITS)
+    stale = not fresh
     prev = 0.0
     for it in range(1, max_it + 1):
         if chord and not fresh:
@@ -553,12 +558,18 @@ def step(u, v, a, acc, t, dt, p, c, rho_inf, tol, max_it, R, B, chord, B2, piv):
             st = band_solve(B, R, n)
         elif fresh:
             st = band_factor(B, piv, n)
+            lu[0] = dt if st == OK else 0.0
             if st == OK:
                 band_lu_solve(B, piv, R, n)
             fresh = False
+            stale = False
         else:
             st = OK
             band_lu_solve(B, piv, R, n)
+            if stale and not np.all(np.isfinite(R)):
+                fresh = True     # an earlier step's Jacobian failed here: a new one
+                prev = 0.0
+                continue
         if st != OK:
             return st, it
         err = 0.0
@@ -575,8 +586,9 @@ def step(u, v, a, acc, t, dt, p, c, rho_inf, tol, max_it, R, B, chord, B2, piv):
                 if e > err:
                     err = e
         if err <= tol:
+            lu[1] = it
             return OK, it
-        if chord and it >= 2 and err >= CHORD_THETA * prev:
+        if chord and prev > 0.0 and err >= CHORD_THETA * prev:
             fresh = True     # slow contraction: a new Jacobian at this iterate
         prev = err
     return NEWTON_FAILED, max_it
@@ -655,8 +667,11 @@ def run(dyn, model, t0, dt, n_steps, save_every, rec):
     e2 = np.empty(2)
     pw0 = np.empty(3)
     pw1 = np.empty(3)
+    LU = np.empty((n, BW))              # the chord's factors, kept from step to step
     B2 = np.empty((n, BW))
     piv = np.empty(n, dtype=np.int64)
+    lu = np.zeros(2)                    # the step size of the factors in LU (0: none), the
+    #                                     iterations of the last step
     stats[:] = 0
     t = t0
     powers(u, v, t, p, c, pw0)
@@ -679,8 +694,8 @@ def run(dyn, model, t0, dt, n_steps, save_every, rec):
             pa = pw0.copy()
             wk = work.copy()
             for _ in range(nsub):
-                st, its = step(u, v, a, acc, tt, h_sub, p, c, rho_inf, tol, max_it, R, B,
-                               True, B2, piv)
+                st, its = step(u, v, a, acc, tt, h_sub, p, c, rho_inf, tol, max_it, R, LU,
+                               True, B2, piv, lu)
                 stats[2] += its
                 if its > stats[4]:
                     stats[4] = its
@@ -848,6 +863,7 @@ def orbit_run(dyn, model, dt, n_steps, tape):
     R = np.empty(n)
     B = np.empty((n, BW))
     no_piv = np.empty(0, dtype=np.int64)   # step's chord-mode scratch, unused here
+    no_lu = np.zeros(2)
     qp = np.empty(n)
     stats = tape.stats
     stats[:] = 0
@@ -863,7 +879,7 @@ def orbit_run(dyn, model, dt, n_steps, tape):
                 ap = (acc[k] - am * a[k]) / (1.0 - am)
                 qp[k] = u[k] + dt * v[k] + dt * dt * ((0.5 - beta) * a[k] + beta * ap)
         st, its = step(u, v, a, acc, t, dt, p, c, rho_inf, tol, max_it, R, B, False, B,
-                       no_piv)
+                       no_piv, no_lu)
         stats[2] += its
         if its > stats[3]:
             stats[3] = its
