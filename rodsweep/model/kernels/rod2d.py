@@ -510,8 +510,7 @@ def galpha_coefficients(rho_inf):
 def step(u, v, a, acc, t, dt, p, c, rho_inf, tol, max_it, R, B, chord, B2, piv, lu):
     """One generalized-alpha step from t to t + dt, in place, from the constant-acceleration
     predictor. Returns (status, iterations). On failure the state is garbage and the caller
-    restores it. A step depends on the state at its start only (so a run cut into chunks gives
-    the same steps as one run).
+    restores it.
 
     ``chord`` False: Newton's method, a new Jacobian every iteration, stopped when the increment
     max |du| (positions / L, angles) is <= tol (the accepted iterate is then far more accurate
@@ -526,9 +525,16 @@ def step(u, v, a, acc, t, dt, p, c, rho_inf, tol, max_it, R, B, chord, B2, piv, 
     trajectories within 1e-10 L of a 1e-13 solve after 40 s, as Newton's); a theta >=
     CHORD_THETA re-factors the Jacobian at the current iterate. An iteration after the first
     costs an assembly and two triangular solves instead of a factorization: 1.2-1.4x faster
-    steps, one more iteration per step on average. (Stopping on the estimated error theta / (1 - theta)
-    |d_k| <= tol instead would save another 20 %, but lets errors of 1e-9 accumulate: 10x the
-    energy drift of the undamped test, tests/test_engine.py.)"""
+    steps, one more iteration per step on average. A step whose predecessor of the same size
+    took at most REUSE_ITS iterations starts from that step's factors (``lu`` = [step size of
+    the factors in ``B``, iterations of the last step], updated here): in nearly linear motion
+    (small runs near a threshold, the straight cantilever) a step is then one assembly and two
+    triangular solves, 1.8x faster. A non-finite increment from such old factors re-factors at
+    once. With reused factors a step depends on the steps before it, so a run cut into chunks
+    can differ from one run by O(tol); without, a step depends on its start only. (Stopping on
+    the estimated error theta / (1 - theta) |d_k| <= tol instead would save another 10-20 %,
+    but lets errors of 1e-9 accumulate: 10x the energy drift of the undamped test in
+    tests/test_engine.py.)"""
     n = u.shape[0]
     L = p[P_L]
     am, af, gamma, beta = galpha_coefficients(rho_inf)
