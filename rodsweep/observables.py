@@ -192,12 +192,21 @@ def _golden_min(fun, lo: float, hi: float, *, xatol: float) -> float:
 
 
 def _harmonic_design(tau: np.ndarray, f: float, n_harm: int) -> np.ndarray:
-    """Columns 1, tau / tau[-1], cos(2 pi k f tau), sin(2 pi k f tau) for k = 1..n_harm."""
-    cols = [np.ones_like(tau), tau / tau[-1]]
-    for k in range(1, n_harm + 1):
-        ph = 2.0 * np.pi * k * f * tau
-        cols += [np.cos(ph), np.sin(ph)]
-    return np.column_stack(cols)
+    """Columns 1, tau / tau[-1], cos(2 pi k f tau), sin(2 pi k f tau) for k = 1..n_harm; the
+    harmonics by the angle-addition recurrence from k = 1 (one cos and one sin per sample instead
+    of 2 n_harm; rounding grows like k eps, < 1e-14 for k <= 6)."""
+    a = np.empty((tau.size, 2 + 2 * n_harm))
+    a[:, 0] = 1.0
+    a[:, 1] = tau / tau[-1]
+    ph = 2.0 * np.pi * f * tau
+    c1, s1 = np.cos(ph), np.sin(ph)
+    c, s = c1, s1
+    for k in range(n_harm):
+        if k:
+            c, s = c * c1 - s * s1, s * c1 + c * s1
+        a[:, 2 + 2 * k] = c
+        a[:, 3 + 2 * k] = s
+    return a
 
 
 def _harmonic_fit(tau, x, f, n_harm):

@@ -85,12 +85,20 @@ class Trajectory:
 
 
 def _material_points(x, y, L, s_points):
+    """Positions (n_save, n_points, 2) of the material points at arc lengths ``s_points`` (m),
+    linear between nodes: np.interp's formula, y_j + (s - s_j) (y_(j+1) - y_j) / (s_(j+1) - s_j),
+    on all samples at once."""
     N = x.shape[-1] - 1
     s_nodes = np.linspace(0.0, L, N + 1)
     out = np.empty(x.shape[:-1] + (len(s_points), 2))
     for k, s in enumerate(s_points):
-        out[..., k, 0] = np.array([np.interp(s, s_nodes, xi) for xi in x])
-        out[..., k, 1] = np.array([np.interp(s, s_nodes, yi) for yi in y])
+        j = int(np.clip(np.searchsorted(s_nodes, s, side="right") - 1, 0, N - 1))
+        if s >= s_nodes[-1]:
+            out[..., k, 0], out[..., k, 1] = x[..., N], y[..., N]
+            continue
+        ds = s_nodes[j + 1] - s_nodes[j]
+        for c, z in ((0, x), (1, y)):
+            out[..., k, c] = (z[..., j + 1] - z[..., j]) / ds * (s - s_nodes[j]) + z[..., j]
     return out
 
 
