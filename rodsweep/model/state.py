@@ -75,12 +75,10 @@ def n_of(u: np.ndarray) -> int:
 
 def layout(u: np.ndarray) -> dict[str, np.ndarray]:
     """Views of a kernel vector (or a stack of them): x, y (N+1 nodes), theta, nx, ny (N
-    segments)."""
+    segments). Strided views, not copies: writing into one writes into ``u``."""
     N = n_of(u)
-    nodes = np.concatenate([np.arange(N) * 5, [5 * N]])
-    seg = np.arange(N) * 5
-    return {"x": u[..., nodes], "y": u[..., nodes + 1], "theta": u[..., seg + 2],
-            "nx": u[..., seg + 3], "ny": u[..., seg + 4]}
+    return {"x": u[..., 0:5 * N + 1:5], "y": u[..., 1:5 * N + 2:5], "theta": u[..., 2:5 * N:5],
+            "nx": u[..., 3:5 * N:5], "ny": u[..., 4:5 * N:5]}
 
 
 def q_mask(n_elements: int) -> np.ndarray:
