@@ -60,6 +60,11 @@ CHORD_THETA = 1.0 / 32.0
 #: a step starts from the previous step's factors when that step took at most this many
 #: iterations (a nearly linear motion: small runs near a threshold, the straight cantilever)
 REUSE_ITS = 2
+#: the chord also stops when the estimated error of its iterate, theta / (1 - theta) |d_k|, is
+#: at most CHORD_KAPPA newton_tol (Hairer & Wanner's rule with their kappa range 0.01..0.1;
+#: measured: 10-18 % faster steps, trajectories within 1e-7 L of a 1e-13 solve after 40 s, where
+#: halving dt moves them by 2e-3..1e-2 L; the undamped energy drift unchanged)
+CHORD_KAPPA = 0.1
 
 
 @njit(cache=True, nogil=True)
@@ -519,10 +524,10 @@ def step(u, v, a, acc, t, dt, p, c, rho_inf, tol, max_it, R, B, chord, B2, piv, 
 
     ``chord`` True (:func:`run`): the chord method (simplified Newton: the Jacobian of the first
     iterate, factored once by :func:`band_factor` and reused; ``B2`` and ``piv`` scratch; Hairer
-    & Wanner, Solving ODEs II, section IV.8, the same iteration in implicit integrators), with
-    the same stopping rule. Its contraction theta = |d_k| / |d_(k-1)| is about the size of the
-    first increment, so the accepted iterate's error is about theta |d_k| << tol (measured:
-    trajectories within 1e-10 L of a 1e-13 solve after 40 s, as Newton's); a theta >=
+    & Wanner, Solving ODEs II, section IV.8, the same iteration in implicit integrators). It
+    stops when the increment is <= tol (its contraction theta = |d_k| / |d_(k-1)| is about the
+    size of the first increment, so the accepted iterate's error is about theta |d_k| << tol),
+    or when the estimated error theta / (1 - theta) |d_k| is <= CHORD_KAPPA tol; a theta >=
     CHORD_THETA re-factors the Jacobian at the current iterate. An iteration after the first
     costs an assembly and two triangular solves instead of a factorization: 1.2-1.4x faster
     steps, one more iteration per step on average. A step whose predecessor of the same size
@@ -532,9 +537,8 @@ def step(u, v, a, acc, t, dt, p, c, rho_inf, tol, max_it, R, B, chord, B2, piv, 
     triangular solves, 1.8x faster. A non-finite increment from such old factors re-factors at
     once. With reused factors a step depends on the steps before it, so a run cut into chunks
     can differ from one run by O(tol); without, a step depends on its start only. (Stopping on
-    the estimated error theta / (1 - theta) |d_k| <= tol instead would save another 10-20 %,
-    but lets errors of 1e-9 accumulate: 10x the energy drift of the undamped test in
-    tests/test_engine.py.)"""
+    the estimated error <= tol, kappa = 1, would save another 10 %, but lets errors of 1e-9
+    accumulate: 10x the energy drift of the undamped test in tests/test_engine.py.)"""
     n = u.shape[0]
     L = p[P_L]
     am, af, gamma, beta = galpha_coefficients(rho_inf)
@@ -593,6 +597,9 @@ def step(u, v, a, acc, t, dt, p, c, rho_inf, tol, max_it, R, B, chord, B2, piv, 
                     err = e
         if err <= tol:
             lu[1] = it
+            return OK, it
+        if chord and prev > 0.0 and err < prev and err * err <= CHORD_KAPPA * tol * (prev - err):
+            lu[1] = it       # estimated error theta / (1 - theta) |d_k| <= kappa tol
             return OK, it
         if chord and prev > 0.0 and err >= CHORD_THETA * prev:
             fresh = True     # slow contraction: a new Jacobian at this iterate
