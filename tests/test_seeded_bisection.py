@@ -185,6 +185,7 @@ def test_study_default_does_not_seed(monkeypatch):
     def boom(*args, **kwargs):
         raise AssertionError("seed: none called the linear onset")
     monkeypatch.setattr(_study, "linear_onset", boom)
+    monkeypatch.setattr(_study, "_onset", boom)     # nor its per-process cache
     row = run_point(dict(POINT), StudyFile(
         study="critical", force={"F_max": 100.0, "bracket": [2.1, 2.3], "rtol": 0.04},
         solver={"n_elements": N, "t_max": 160.0}))

@@ -8,9 +8,13 @@ accurate each row is (docs/accuracy.md)."""
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
+from collections import OrderedDict
 from dataclasses import replace
+
+import numpy as np
 
 from rodsweep import slots
 from rodsweep.schema import StudyFile
@@ -59,6 +63,25 @@ COLUMNS = (
 _BIAS_N50 = {"cantilever": "-0.14 to -0.20 %", "FF": "-0.74 to -0.77 %", "PF": "-0.44 to -0.46 %"}
 
 
+#: linear onsets this process computed, by scene, base state, F_max and rtol: a seeded
+#: bisection row and the linear row of the same scene ask for the same one
+_ONSETS: OrderedDict = OrderedDict()
+
+
+def _onset(scene, u, *, F_max: float, rtol: float = 1e-5):
+    """:func:`rodsweep.solve.stability.onset`, computed once per process for the same inputs
+    (the result is read only)."""
+    key = (repr(scene), float(F_max), float(rtol),
+           hashlib.sha1(np.ascontiguousarray(u, dtype=np.float64).tobytes()).hexdigest())
+    if key in _ONSETS:
+        _ONSETS.move_to_end(key)
+        return _ONSETS[key]
+    on = _ONSETS[key] = linear_onset(scene, u, F_max=F_max, rtol=rtol)
+    while len(_ONSETS) > 64:
+        _ONSETS.popitem(last=False)
+    return on
+
+
 def run_point(point: dict, study: StudyFile) -> dict:
     """One row (see COLUMNS)."""
     scene = scene_for(point, study, F=0.0)
@@ -70,7 +93,7 @@ def run_point(point: dict, study: StudyFile) -> dict:
     row = {"E_B0": eq.summary()["E_B"], "F_searched": force.F_max,
            "linear_drag": int(scene.drag == "stokes")}
     if point["method"] == "linear":
-        on = linear_onset(scene, eq.u, F_max=force.F_max, rtol=1e-8 if refine else 1e-5)
+        on = _onset(scene, eq.u, F_max=force.F_max, rtol=1e-8 if refine else 1e-5)
         row.update(F_cr=on.F, F_cr_lo=on.F_lo, F_cr_hi=on.F_hi, onset=on.kind,
                    omega_onset=on.omega, n_runs=on.evaluations, F_searched=on.F_searched,
                    protocol="linear")
@@ -119,7 +142,7 @@ def _bisection_row(point, study, scene, eq, solver, refine) -> dict:
     if force.seed == "linear":
         # opt-in (docs/accuracy.md): the search starts at the linear onset (4 runs when the
         # runs confirm it); the rest threshold is then no longer an independent witness of it
-        on = linear_onset(scene, eq.u, F_max=force.F_max)
+        on = _onset(scene, eq.u, F_max=force.F_max)
         seed = on.F if math.isfinite(on.F) else None
     common = dict(bracket=tuple(force.bracket), rtol=force.rtol, F_max=force.F_max,
                   t_end=sv.t_end, t_max=sv.t_max, save_dt=study.output.save_dt,
