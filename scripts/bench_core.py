@@ -49,7 +49,7 @@ from rodsweep.solve.critical import bisect_threshold# noqa: E402
 from rodsweep.solve.frequency import measure# noqa: E402
 from rodsweep.model.solver import Solver# noqa: E402
 from rodsweep.solve.integrate import integrate, warm_up# noqa: E402
-from rodsweep.model.state import rest_state# noqa: E402
+from rodsweep.model.state import kernel_arrays, rest_state  # noqa: E402
 from rodsweep.model.scene import Perturbation, paper_scene  # noqa: E402
 from rodsweep.solve.stability import onset, spectrum# noqa: E402
 
@@ -74,6 +74,20 @@ def _solve_loop(B0, R0, Bw, Rw, n, reps):
         Bw[:, :] = B0
         Rw[:] = R0
         K.band_solve(Bw, Rw, n)
+
+
+@njit(cache=True)
+def _factor_loop(B0, Bw, piv, n, reps):
+    for _ in range(reps):
+        Bw[:, :] = B0
+        K.band_factor(Bw, piv, n)
+
+
+@njit(cache=True)
+def _lu_solve_loop(F, piv, R0, Rw, n, reps):
+    for _ in range(reps):
+        Rw[:] = R0
+        K.band_lu_solve(F, piv, Rw, n)
 
 
 @njit(cache=True)
@@ -109,7 +123,7 @@ def to_lapack(B, n):
 def kernel_costs(N, reps_target=0.25):
     sc = ff_scene()
     st = moving_state(sc, N)
-    p, c = sc.kernel_arrays(N)
+    p, c = kernel_arrays(sc, N)
     n = st.u.shape[0]
     dt = 0.01
     ctrl = np.array([0.8, 1e-9, 12, 4], dtype=np.float64)
@@ -119,8 +133,8 @@ def kernel_costs(N, reps_target=0.25):
     def run(steps):
         s = st.copy()
         t0 = time.perf_counter()
-        K.run(s.u, s.v, s.a, s.acc, s.work, s.t, dt, steps, 0, p, c, ctrl, dummy_t, dummy_u,
-              dummy_u, dummy_e, stats)
+        K.run(K.Dynamic(s.u, s.v, s.a, s.acc, s.work), K.Model(p, c, ctrl), s.t, dt, steps, 0,
+              K.Record(dummy_t, dummy_u, dummy_u, dummy_e, stats))
         return time.perf_counter() - t0, int(stats[1]), int(stats[2]), int(stats[0])
 
     w, _, _, _ = run(20)
@@ -143,6 +157,11 @@ def kernel_costs(N, reps_target=0.25):
     Bw, Rw = np.empty_like(B0), np.empty_like(R0)
     t_sol = best_time(lambda: _solve_loop(B0, R0, Bw, Rw, n, reps), 3) / reps
     t_cpy = best_time(lambda: _copy_loop(B0, R0, Bw, Rw, reps), 3) / reps
+    # the chord iteration's parts: one factorization per step, then two triangular solves
+    piv = np.empty(n, dtype=np.int64)
+    t_fac = best_time(lambda: _factor_loop(B0, Bw, piv, n, reps), 3) / reps
+    K.band_factor(Bw, piv, n)
+    t_lus = best_time(lambda: _lu_solve_loop(Bw, piv, R0, Rw, n, reps), 3) / reps
     # the velocity projection done after every step (one banded solve of size 2N)
     vp, Bp, Rp = st.v.copy(), np.empty((n, K.BW)), np.empty(n)
     t_proj = best_time(lambda: _project_loop(st.u, vp, p, c, Bp, Rp, reps), 3) / reps
@@ -160,7 +179,8 @@ def kernel_costs(N, reps_target=0.25):
     return {"N": N, "n": n, "status": status, "steps": ns, "iterations": its,
             "iters_per_step": its / ns, "us_step": 1e6 * w / ns, "us_iteration": 1e6 * w / its,
             "us_assemble": 1e6 * t_asm, "us_band_solve": 1e6 * (t_sol - t_cpy),
-            "us_band_copy": 1e6 * t_cpy, "us_project_velocity": 1e6 * t_proj, "us_lapack_dgbsv": 1e6 * t_lap, "us_solve_banded": 1e6 * t_sb,
+            "us_band_copy": 1e6 * t_cpy, "us_band_factor": 1e6 * (t_fac - t_cpy),
+            "us_lu_solve": 1e6 * t_lus, "us_project_velocity": 1e6 * t_proj, "us_lapack_dgbsv": 1e6 * t_lap, "us_solve_banded": 1e6 * t_sb,
             "lapack_vs_own_rel_diff": agree, "lapack_info": int(info)}
 
 
@@ -328,7 +348,8 @@ def main(argv=None):
     u_f = state_at_force(sc, eq100, sc.F, branch=br)
     t_branch = time.perf_counter() - t0
     t0 = time.perf_counter()
-    res = measure(sc, base_state(sc, 100).u, solver=Solver(n_elements=100, dt=dt1), t_end=40.0, t_max=400.0)
+    res = measure(sc, base_state(sc, 100).u, solver=Solver(n_elements=100, dt=dt1), t_end=40.0,
+                  t_max=400.0, save_dt=0.05, cache=False)   # computes its own branch
     freq = {"N": 100, "dt": dt1, "wall_s": time.perf_counter() - t0, "freq_hz": res.estimate.freq_hz,
             "quality": res.quality, "t_total": float(res.trajectory["t"][-1]),
             "static_branch_s": t_branch, "branch_folds": list(br.folds),
@@ -349,7 +370,8 @@ def main(argv=None):
     sc0 = paper_scene("cantilever", drag="none", perturbation=PERT)
     t0 = time.perf_counter()
     th = bisect_threshold(sc0, base_state(sc0, 50).u, solver=Solver(n_elements=50, dt=0.01),
-                          bracket=(1.0, 4.0), rtol=0.005, F_max=10.0)
+                          bracket=(1.0, 4.0), rtol=0.005, F_max=10.0, t_end=40.0, t_max=320.0,
+                          save_dt=0.05)
     bis = {"scene": "cantilever none", "N": 50, "dt": 0.01, "F_cr": th.F_cr, "runs": len(th.runs),
            "status": th.status, "wall_s": time.perf_counter() - t0,
            "t_simulated": sum(r.t_integrated for r in th.runs)}
@@ -384,7 +406,7 @@ def main(argv=None):
           f"numba {out['provenance']['numba']}, scipy {out['provenance']['scipy']})\n\n",
           "## Kernel costs (FF s=0.3 F=20 [M], dt=0.01, rho_inf=0.8; microseconds)\n\n",
           md_table(kern, ["N", "n", "us_step", "iters_per_step", "us_iteration", "us_assemble", "us_band_solve",
-                          "us_project_velocity",
+                          "us_band_factor", "us_lu_solve", "us_project_velocity",
                           "us_lapack_dgbsv", "us_solve_banded", "step_over_dgbsv", "iteration_over_dgbsv",
                           "band_solve_over_dgbsv"], {"iters_per_step": ".2f", "step_over_dgbsv": ".2f",
                                                      "iteration_over_dgbsv": ".2f", "band_solve_over_dgbsv": ".2f"}),
