@@ -235,42 +235,13 @@ def assemble(u, v, acc, t, p, c, ck, cv, ca, mode, R, B):
 @njit(cache=True, nogil=True)
 def band_solve(B, rhs, n):
     """Solve A x = rhs in place (x returned in ``rhs``) by banded Gaussian elimination with
-    partial pivoting (the saddle-point structure has zero diagonal blocks). ``B`` is destroyed.
-    Returns OK or SINGULAR."""
-    for k in range(n):
-        rmax = min(k + KL, n - 1)
-        cmax = min(k + KL + KU, n - 1)
-        piv = k
-        amax = abs(B[k, KL])
-        for r in range(k + 1, rmax + 1):
-            a = abs(B[r, k - r + KL])
-            if a > amax:
-                amax = a
-                piv = r
-        if not (amax > 0.0) or not math.isfinite(amax):
-            return SINGULAR
-        if piv != k:
-            for col in range(k, cmax + 1):
-                tmp = B[k, col - k + KL]
-                B[k, col - k + KL] = B[piv, col - piv + KL]
-                B[piv, col - piv + KL] = tmp
-            tmp = rhs[k]
-            rhs[k] = rhs[piv]
-            rhs[piv] = tmp
-        d = B[k, KL]
-        for r in range(k + 1, rmax + 1):
-            lf = B[r, k - r + KL] / d
-            if lf != 0.0:
-                for col in range(k + 1, cmax + 1):
-                    B[r, col - r + KL] -= lf * B[k, col - k + KL]
-                rhs[r] -= lf * rhs[k]
-    for k in range(n - 1, -1, -1):
-        s = rhs[k]
-        cmax = min(k + KL + KU, n - 1)
-        for col in range(k + 1, cmax + 1):
-            s -= B[k, col - k + KL] * rhs[col]
-        rhs[k] = s / B[k, KL]
-    return OK
+    partial pivoting (the saddle-point structure has zero diagonal blocks): :func:`band_factor`
+    then :func:`band_lu_solve`. ``B`` is destroyed. Returns OK or SINGULAR."""
+    piv = np.empty(n, dtype=np.int64)
+    st = band_factor(B, piv, n)
+    if st == OK:
+        band_lu_solve(B, piv, rhs, n)
+    return st
 
 
 @njit(cache=True, nogil=True)
