@@ -20,6 +20,12 @@ Backends: ``loky`` (local processes, ``jobs`` of them; -1 = all cores), ``sequen
 (in-process, for debugging), ``dask`` (with ``scheduler`` an existing cluster's address, else a
 ``LocalCluster(n_workers=jobs, threads_per_worker=1)`` started for the sweep; needs the extra
 ``rodsweep[dask]``).
+
+Idle cores: once fewer points are left than workers (in-process: always, ``jobs`` - 1 of
+them), the sweep lends the idle ones as tokens (:func:`lender`, :mod:`rodsweep.slots`); a
+point's bisection runs its likely next runs on them (:mod:`rodsweep.solve.speculate`), which
+changes when its results are ready, not what they are. The file records ``speculative_runs``
+and ``speculative_wasted``.
 """
 
 from __future__ import annotations
