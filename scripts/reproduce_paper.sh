@@ -72,10 +72,13 @@ for name in names:
         continue
     t1 = time.perf_counter()
     try:
-        (out / f"{name}.h5").unlink(missing_ok=True)   # fresh results, as `rodsweep run` writes
-        # auto: a study too small to pay for the workers' first tasks runs in this process
+        # fresh results (force: replace the file, under the writer lock, so that a second run
+        # of this script on the same folder stops with "a running sweep is writing this file"
+        # instead of deleting a file the first one is writing); auto: a study too small to pay
+        # for the workers' first tasks runs in this process
         summary = run_study(load_study(path), out=out / f"{name}.h5", jobs=jobs, quiet=True,
-                            backend="auto", argv=["scripts/reproduce_paper.sh", str(path)])
+                            backend="auto", force=True,
+                            argv=["scripts/reproduce_paper.sh", str(path)])
     except (ConfigError, SweepError, StoreError) as exc:
         print(f"{path}: {exc}", file=sys.stderr)
         sys.exit(2)
