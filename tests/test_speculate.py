@@ -140,3 +140,42 @@ def test_rest_threshold_is_the_same_with_a_spare_slot(pool):
     assert [r.as_dict() for r in th.runs] == [r.as_dict() for r in ref.runs]
     assert (th.F_lo, th.F_hi, th.onset) == (ref.F_lo, ref.F_hi, ref.onset)
     assert np.isfinite(ref.F_cr)
+
+
+def test_shared_results_roundtrip_and_a_missing_folder(tmp_path):
+    from rodsweep import shared
+    store = shared.Shared(tmp_path / "shared")
+    assert store.get("k") is None
+    store.put("k", {"F": 1.25})
+    assert shared.Shared(tmp_path / "shared").get("k") == {"F": 1.25}   # another process's view
+    gone = shared.Shared(tmp_path / "no" / "such" / "folder")
+    gone.put("k", 1.0)                                                 # the sweep ended: nothing
+    assert gone.get("k") is None
+
+
+def test_linear_row_reads_the_onset_another_worker_computed(tmp_path, monkeypatch):
+    """A seeded bisection row leaves its linear onset in the sweep's shared folder; the linear
+    row of the same scene in another process (here: the process cache emptied, the linear
+    method disabled) takes it from there, and its F_cr equals a fresh computation's."""
+    import math
+
+    import rodsweep.studies.critical as crit
+    from rodsweep import shared
+    from rodsweep.schema import StudyFile
+    point = {"bc": "cantilever", "direction": "", "slack": math.nan, "drag": "stokes"}
+    study = StudyFile(study="critical", force={"F_max": 20.0, "seed": "linear", "rtol": 0.04,
+                                               "bracket": [2.0, 4.0]},
+                      solver={"n_elements": 12, "t_max": 160.0})
+    crit._ONSETS.clear()
+    ref = crit.run_point({**point, "method": "linear"}, study)
+    crit._ONSETS.clear()
+    monkeypatch.setattr(shared, "current", shared.Shared(tmp_path / "shared"))
+    crit.run_point({**point, "method": "bisection"}, study)
+    crit._ONSETS.clear()
+
+    def boom(*args, **kwargs):
+        raise AssertionError("the linear onset was computed again")
+    monkeypatch.setattr(crit, "linear_onset", boom)
+    row = crit.run_point({**point, "method": "linear"}, study)
+    assert row["F_cr"] == ref["F_cr"] and shared.current.hits == 1
+    crit._ONSETS.clear()

@@ -33,10 +33,11 @@ import importlib
 import os
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
-from rodsweep import slots
+from rodsweep import shared, slots
 
 KINDS = ("f8", "i8", "str")
 CATEGORICAL_AXES = ("bc", "direction", "drag", "method")
@@ -99,8 +100,9 @@ def run_one(idx: int, run_point: str, point: dict, study, warm_up: str, parent_p
     the task: interpreter, joblib, the pickled study), ``study_import_s`` (importing the study
     module: numpy/scipy/numba and the kernels' modules) and ``kernels_s`` (loading the compiled
     kernels from numba's cache, by the study's warm-up). ``slot_dir``: the sweep's idle-slot
-    tokens (:mod:`rodsweep.slots`), which the point's searches may use; the point's speculative
-    runs are returned as ``row["_spec"]`` = (started, wasted)."""
+    tokens (:mod:`rodsweep.slots`), which the point's searches may use, and its shared results
+    (:mod:`rodsweep.shared`, in ``slot_dir/shared``); the point's speculative runs are returned
+    as ``row["_spec"]`` = (started, wasted)."""
     global _started
     t0 = time.perf_counter()
     start = None
@@ -119,6 +121,7 @@ def run_one(idx: int, run_point: str, point: dict, study, warm_up: str, parent_p
     _started = True
     arrays = None
     slots.current = spare = slots.Slots(slot_dir) if slot_dir else None
+    shared.current = shared.Shared(Path(slot_dir) / "shared") if slot_dir else None
     try:
         out = resolve(run_point)(dict(point), study)
         if not isinstance(out, dict):
@@ -130,7 +133,7 @@ def run_one(idx: int, run_point: str, point: dict, study, warm_up: str, parent_p
         row = {"status": "failed", "message": f"{type(exc).__name__}: {exc}"}
         arrays = None
     finally:
-        slots.current = None
+        slots.current = shared.current = None
     row["wall_s"] = time.perf_counter() - t0
     if spare is not None and spare.speculated:
         row["_spec"] = (spare.speculated, spare.wasted)

@@ -16,7 +16,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from rodsweep import slots
+from rodsweep import shared, slots
 from rodsweep.schema import StudyFile
 from rodsweep.solve.critical import (bisect_threshold, crossing_force, fold_force,
                                      rest_threshold, richardson)
@@ -70,13 +70,20 @@ _ONSETS: OrderedDict = OrderedDict()
 
 def _onset(scene, u, *, F_max: float, rtol: float = 1e-5):
     """:func:`rodsweep.solve.stability.onset`, computed once per process for the same inputs
-    (the result is read only)."""
+    and shared with the sweep's other workers (:mod:`rodsweep.shared`; the result is read
+    only)."""
     key = (repr(scene), float(F_max), float(rtol),
            hashlib.sha1(np.ascontiguousarray(u, dtype=np.float64).tobytes()).hexdigest())
     if key in _ONSETS:
         _ONSETS.move_to_end(key)
         return _ONSETS[key]
-    on = _ONSETS[key] = linear_onset(scene, u, F_max=F_max, rtol=rtol)
+    store = shared.current
+    on = store.get(repr(key)) if store is not None else None
+    if on is None:
+        on = linear_onset(scene, u, F_max=F_max, rtol=rtol)
+        if store is not None:
+            store.put(repr(key), on)
+    _ONSETS[key] = on
     while len(_ONSETS) > 64:
         _ONSETS.popitem(last=False)
     return on
