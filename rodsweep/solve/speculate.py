@@ -160,11 +160,12 @@ class Speculator:
         the search waits for a run on a spare one) and every idle spare slot the best candidate."""
         while not self._closed:
             with self._lock:
-                wanted = self._tree()
+                tree = list(self._walk())          # one replay of the tree per round
                 for F, stop in self._running.items():
-                    if F not in wanted and F not in self._asked:
+                    if F not in tree and F not in self._asked:
                         stop.set()
-                F = self._candidate()
+                F = next((G for G in tree if G not in self._done and G not in self._running
+                          and G not in self._errors), None)   # the shallowest nobody computed
                 if F is None:
                     return
                 if self._own is None:
@@ -219,16 +220,6 @@ class Speculator:
                 yield F
                 nxt += [(*assumed, v) for v in self._order(F)]
             frontier = nxt
-
-    def _tree(self) -> set:
-        return set(self._walk())
-
-    def _candidate(self) -> float | None:
-        """(lock held) the shallowest force of the search tree that nobody has computed."""
-        for F in self._walk():
-            if F not in self._done and F not in self._running and F not in self._errors:
-                return F
-        return None
 
 
 def _never() -> bool:
