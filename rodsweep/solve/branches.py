@@ -272,12 +272,14 @@ def scene_key(scene: Scene, n_elements: int) -> str:
     return hashlib.sha1(text.encode()).hexdigest()
 
 
-def _lru(cache: OrderedDict, key, make):
+def lru(cache: OrderedDict, key, make, size: int = CACHE_SIZE):
+    """``(cache[key], True)``, or ``(make(), False)`` stored under ``key``; the least recently
+    used entries beyond ``size`` are dropped. The per-process caches' one mechanism."""
     if key in cache:
         cache.move_to_end(key)
         return cache[key], True
     value = cache[key] = make()
-    while len(cache) > CACHE_SIZE:
+    while len(cache) > size:
         cache.popitem(last=False)
     return value, False
 
@@ -293,7 +295,7 @@ def cached_base_state(scene: Scene, n_elements: int) -> Equilibrium:
     """:func:`rodsweep.solve.statics.base_state` of ``scene`` at ``n_elements``, computed once
     per scene without F (a copy: callers may modify it). Raises what base_state raises (a failed
     base state is not cached)."""
-    eq, hit = _lru(_BASE, scene_key(scene, n_elements), lambda: base_state(scene, n_elements))
+    eq, hit = lru(_BASE, scene_key(scene, n_elements), lambda: base_state(scene, n_elements))
     CACHE_STATS["base_hits" if hit else "base_misses"] += 1
     return Equilibrium(scene, eq.u.copy(), eq.iterations, dict(eq.info))
 
@@ -310,7 +312,7 @@ def branch_through(scene: Scene, base_u: np.ndarray, F: float, *, max_points: in
     if cache:
         key = scene_key(scene, base_u.shape[0] // 5) + hashlib.sha1(
             np.ascontiguousarray(base_u, dtype=np.float64).tobytes()).hexdigest()
-        walk, hit = _lru(_WALKS, key, start)
+        walk, hit = lru(_WALKS, key, start)
         CACHE_STATS["branch_hits" if hit else "branch_misses"] += 1
     else:
         walk = start()

@@ -18,6 +18,7 @@ import numpy as np
 
 from rodsweep import shared, slots
 from rodsweep.schema import StudyFile
+from rodsweep.solve.branches import lru
 from rodsweep.solve.critical import (bisect_threshold, crossing_force, fold_force,
                                      rest_threshold, richardson)
 from rodsweep.solve.stability import onset as linear_onset
@@ -72,21 +73,18 @@ def _onset(scene, u, *, F_max: float, rtol: float = 1e-5):
     """:func:`rodsweep.solve.stability.onset`, computed once per process for the same inputs
     and shared with the sweep's other workers (:mod:`rodsweep.shared`; the result is read
     only)."""
-    key = (repr(scene), float(F_max), float(rtol),
-           hashlib.sha1(np.ascontiguousarray(u, dtype=np.float64).tobytes()).hexdigest())
-    if key in _ONSETS:
-        _ONSETS.move_to_end(key)
-        return _ONSETS[key]
-    store = shared.current
-    on = store.get(repr(key)) if store is not None else None
-    if on is None:
-        on = linear_onset(scene, u, F_max=F_max, rtol=rtol)
-        if store is not None:
-            store.put(repr(key), on)
-    _ONSETS[key] = on
-    while len(_ONSETS) > 64:
-        _ONSETS.popitem(last=False)
-    return on
+    key = repr((repr(scene), float(F_max), float(rtol),
+                hashlib.sha1(np.ascontiguousarray(u, dtype=np.float64).tobytes()).hexdigest()))
+
+    def make():
+        store = shared.current
+        on = store.get(key) if store is not None else None
+        if on is None:
+            on = linear_onset(scene, u, F_max=F_max, rtol=rtol)
+            if store is not None:
+                store.put(key, on)
+        return on
+    return lru(_ONSETS, key, make, size=64)[0]
 
 
 def run_point(point: dict, study: StudyFile) -> dict:
