@@ -493,7 +493,7 @@ def step(u, v, a, acc, t, dt, p, c, rho_inf, tol, max_it, R, B, chord, B2, piv, 
     ``chord`` False: Newton's method, a new Jacobian every iteration, stopped when the increment
     max |du| (positions / L, angles) is <= tol (the accepted iterate is then far more accurate
     than tol: quadratic convergence). The periodic-orbit tangent (:func:`orbit_run`) uses this.
-    ``B2`` and ``piv`` unused.
+    ``B2``, ``piv`` and ``lu`` unused.
 
     ``chord`` True (:func:`run`): the chord method (simplified Newton: the Jacobian of the first
     iterate, factored once by :func:`band_factor` and reused; ``B2`` and ``piv`` scratch; Hairer
@@ -653,9 +653,8 @@ def run(dyn, model, t0, dt, n_steps, save_every, rec):
     e2 = np.empty(2)
     pw0 = np.empty(3)
     pw1 = np.empty(3)
-    LU = np.empty((n, BW))              # the chord's factors, kept from step to step
-    B2 = np.empty((n, BW))
-    piv = np.empty(n, dtype=np.int64)
+    LU = np.empty((n, BW))              # the chord's factors, kept from step to step (B is the
+    piv = np.empty(n, dtype=np.int64)   # chord's assembly scratch and then the projection's)
     lu = np.zeros(2)                    # the step size of the factors in LU (0: none), the
     #                                     iterations of the last step
     stats[:] = 0
@@ -681,7 +680,7 @@ def run(dyn, model, t0, dt, n_steps, save_every, rec):
             wk = work.copy()
             for _ in range(nsub):
                 st, its = step(u, v, a, acc, tt, h_sub, p, c, rho_inf, tol, max_it, R, LU,
-                               True, B2, piv, lu)
+                               True, B, piv, lu)
                 stats[2] += its
                 if its > stats[4]:
                     stats[4] = its
