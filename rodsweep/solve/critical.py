@@ -401,6 +401,7 @@ def bisect_threshold(scene: Scene, base_u: np.ndarray, *, solver: Solver, bracke
         k0 = max(branch.first_segment() - 1, 0)
         near = static_branch(scene, branch.u[k0], F0=float(branch.F[k0]), F_max=F_max,
                              ds=0.02, max_ds=0.02, stop_at_fold=True, max_points=400)
+
     def evaluate(F, stop):
         br = near if near is not None and F > near.F[0] else branch
         u = state_at_force(scene, base_u, F, branch=br)

@@ -31,6 +31,7 @@ from rodsweep.solve.stability import onset as linear_onset
 from rodsweep.solve.statics import base_state
 from rodsweep.studies._scene import scene_for
 
+
 def warm_up(*, points=None, model: str = "planar"):
     """The sweep's warm-up (:func:`rodsweep.solve.integrate.warm_up`) and the periodic-orbit
     kernels this study alone uses, so that workers load them instead of compiling them."""
