@@ -73,18 +73,29 @@ def test_same_forces_and_bracket_with_any_number_of_slots(pool, F_c, seed_factor
 
 
 def test_speculation_uses_the_idle_slot():
-    """Equal runs of 40 ms: with one spare slot the search ends clearly sooner (each level of
-    the bisection guessed right saves a run's time), with the same forces."""
+    """With one spare slot two runs are in progress at once (the one asked for and a guess), at
+    most three (an asked run may start beside a guess that is stopping), and the search asks for
+    the same forces as without. (The speed this buys is measured by scripts/bench_sweep.py,
+    not here.)"""
+    lock, now, most = threading.Lock(), [0], [0]
+
+    def evaluate(F, stop):
+        with lock:
+            now[0] += 1
+            most[0] = max(most[0], now[0])
+        try:
+            return _evaluate(3.3, 0.02)(F, stop)
+        finally:
+            with lock:
+                now[0] -= 1
     p = slots.SlotPool()
     try:
         search = lambda run: _bisect(run, (1.0, 8.0), 0.01, 60.0, None)  # noqa: E731
-        t = time.perf_counter()
-        _run(_evaluate(3.3, 0.04), search, None)
-        plain = time.perf_counter() - t
+        _, plain, _ = _run(evaluate, search, None)
+        assert most[0] == 1
         p.lend(1)
-        t = time.perf_counter()
-        _run(_evaluate(3.3, 0.04), search, slots.Slots(p.root))
-        assert time.perf_counter() - t < 0.85 * plain
+        _, asked, spec = _run(evaluate, search, slots.Slots(p.root))
+        assert asked == plain and spec.speculated > 0 and 2 <= most[0] <= 3
     finally:
         p.close()
 
