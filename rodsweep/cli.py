@@ -45,6 +45,7 @@ app = typer.Typer(no_args_is_help=True, rich_markup_mode=None,
 class Backend(str, Enum):
     auto = "auto"
     loky = "loky"
+    threads = "threads"
     dask = "dask"
     sequential = "sequential"
 
@@ -63,8 +64,9 @@ JobsOpt = Annotated[int, typer.Option("--jobs", "-j", envvar="RODSWEEP_JOBS", me
                                       help="Parallel workers (-1 = all cores).",
                                       rich_help_panel="Parallelism")]
 BackendOpt = Annotated[Backend, typer.Option(
-    "--backend", help="auto: loky, or in-process when the estimated work would not pay for "
-    "starting workers; loky: local processes; dask: a Dask cluster; sequential: in-process.",
+    "--backend", help="auto: loky, or threads of this process when the estimated work would "
+    "not pay for starting workers; loky: local processes; threads: --jobs threads of this "
+    "process; dask: a Dask cluster; sequential: in-process, one point at a time.",
     rich_help_panel="Parallelism")]
 SchedulerOpt = Annotated[Optional[str], typer.Option(
     "--scheduler", help="Address of an existing Dask scheduler, e.g. tcp://head:8786 (with "

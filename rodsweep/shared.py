@@ -16,10 +16,20 @@ import hashlib
 import os
 import pickle
 import tempfile
+import threading
 from pathlib import Path
 
-#: the worker process's shared results for the point it runs (set by rodsweep.studies.run_one)
-current: "Shared | None" = None
+_local = threading.local()
+
+
+def current() -> "Shared | None":
+    """The shared results of the sweep whose point this thread runs (set by
+    :func:`rodsweep.studies.run_one`; per thread, as :func:`rodsweep.slots.current`), or None."""
+    return getattr(_local, "shared", None)
+
+
+def set_current(value: "Shared | None") -> None:
+    _local.shared = value
 
 
 class Shared:

@@ -18,8 +18,17 @@ import tempfile
 import threading
 from pathlib import Path
 
-#: the worker process's slots for the point it runs (set by rodsweep.studies.run_one)
-current: "Slots | None" = None
+_local = threading.local()
+
+
+def current() -> "Slots | None":
+    """The slots of the point this thread runs (set by :func:`rodsweep.studies.run_one`; per
+    thread, since the ``threads`` backend runs several points in one process), or None."""
+    return getattr(_local, "slots", None)
+
+
+def set_current(value: "Slots | None") -> None:
+    _local.slots = value
 
 
 class Slots:

@@ -16,10 +16,12 @@ others are marked ``interrupted``; exit 130 (SIGINT) or 143 (SIGTERM). A row's w
 both signals deferred, so a signal can never leave a finished row half written or mislabelled;
 the interruption marks only rows the file still holds as ``pending``.
 
-Backends: ``loky`` (local processes, ``jobs`` of them; -1 = all cores), ``sequential``
-(in-process, for debugging), ``dask`` (with ``scheduler`` an existing cluster's address, else a
-``LocalCluster(n_workers=jobs, threads_per_worker=1)`` started for the sweep; needs the extra
-``rodsweep[dask]``).
+Backends: ``loky`` (local processes, ``jobs`` of them; -1 = all cores), ``threads`` (``jobs``
+threads of this process: no start-up, one numba cache load, caches shared by all points; the
+kernels release the GIL, so the integrations of different points run on different cores),
+``sequential`` (in-process, one point at a time, for debugging), ``dask`` (with ``scheduler``
+an existing cluster's address, else a ``LocalCluster(n_workers=jobs, threads_per_worker=1)``
+started for the sweep; needs the extra ``rodsweep[dask]``).
 
 Idle cores: once fewer points are left than workers (in-process: always, ``jobs`` - 1 of
 them), the sweep lends the idle ones as tokens (:func:`lender`, :mod:`rodsweep.slots`); a
@@ -33,6 +35,7 @@ from __future__ import annotations
 import importlib.util
 import math
 import os
+import queue
 import signal
 import threading
 import time
@@ -55,7 +58,7 @@ from rodsweep.config import Study
 from rodsweep.schema import StudyFile
 from rodsweep.store import StoreError, SweepWriter
 
-BACKENDS = ("auto", "loky", "dask", "sequential")
+BACKENDS = ("auto", "loky", "threads", "dask", "sequential")
 #: the quality column the sweep adds to studies that declare none
 QUALITY_COLUMN = studies.Column("quality", "str", "", "ok, or why the numerical evidence is poor")
 #: quality values that count as "ok" (the frequency study's own column says "periodic")
@@ -218,7 +221,7 @@ def connect_timeout() -> float:
 def _backend(backend: str, jobs: int, scheduler: str | None):
     """Connect the backend (before any file is touched) and yield ``warm_workers(warm_up)``, a
     function that warms every worker once the parent has filled numba's cache."""
-    if backend == "sequential":
+    if backend in ("sequential", "threads"):
         with parallel_config(backend="sequential"):
             yield lambda warm_up: None
     elif backend == "loky":
@@ -344,10 +347,10 @@ def run_study(study: Study, *, out: str | Path | None = None, jobs: int = 2, bac
     console.print(plan(study, jobs), highlight=False)
     here = in_process(study, backend, jobs, len(points))
     if backend == "auto":
-        backend = "sequential" if here else "loky"
+        backend = ("threads" if jobs > 1 else "sequential") if here else "loky"
     if here:
-        console.print(f"running in this process: {here} (--backend loky forces workers)",
-                      highlight=False)
+        console.print(f"running in this process{f' ({jobs} threads)' if jobs > 1 else ''}: {here} "
+                      "(--backend loky forces workers)", highlight=False)
     with ExitStack() as stack, sig, warnings.catch_warnings():
         warnings.filterwarnings("ignore", module="joblib")
         warnings.filterwarnings("ignore", message=".*leaked.*")
@@ -376,11 +379,11 @@ def run_study(study: Study, *, out: str | Path | None = None, jobs: int = 2, bac
                 with sig.deferred():
                     writer.set_attrs(warm_up_s=time.perf_counter() - tw, backend_used=(
                                          "in-process" if backend == "sequential" or jobs == 1
-                                         else backend),
+                                         else backend),   # threads: in-process, jobs threads
                                      **(info.attrs() if hasattr(info, "attrs") else {}))
                 warm_workers(partial(studies.call_warm_up, warm_up, points, study.model.model))
                 _sweep(writer, spec, study, cost_order(points, todo), points, console, quiet, sig,
-                       lend=lender(backend, jobs))
+                       lend=lender(backend, jobs), threads=jobs if backend == "threads" else 0)
         except KeyboardInterrupt:
             sig.stop_raising()
         except BaseException as exc:
@@ -456,16 +459,56 @@ def lender(backend: str, jobs: int):
     return lend
 
 
-def _sweep(writer, spec, study, todo, points, console, quiet, sig, lend):
+def in_threads(calls: list, n_threads: int):
+    """The results of ``calls`` (functions of no argument) in the order they finish, computed
+    by ``n_threads`` daemon threads of this process (the ``threads`` backend). A call that
+    raises re-raises here. Closing the generator (an interruption) stops the threads from
+    starting new calls; the calls already running end in the background and their results are
+    dropped (daemon threads: the process does not wait for them when it exits)."""
+    todo, done = queue.SimpleQueue(), queue.SimpleQueue()
+    for c in calls:
+        todo.put(c)
+    closed = threading.Event()
+
+    def work():
+        while not closed.is_set():
+            try:
+                c = todo.get_nowait()
+            except queue.Empty:
+                return
+            try:
+                done.put((True, c()))
+            except BaseException as exc:  # noqa: BLE001 - handed to the consumer
+                done.put((False, exc))
+    for _ in range(min(n_threads, len(calls))):
+        threading.Thread(target=work, daemon=True, name="rodsweep-point").start()
+    try:
+        for _ in range(len(calls)):
+            while True:
+                try:
+                    ok, value = done.get(timeout=0.1)   # a timeout: signals reach this thread
+                    break
+                except queue.Empty:
+                    continue
+            if not ok:
+                raise value
+            yield value
+    finally:
+        closed.set()
+
+
+def _sweep(writer, spec, study, todo, points, console, quiet, sig, lend, threads=0):
     flat = spec.name == "simulate" and len(points) == 1
     known = set(writer.columns) - {"run_id", *spec.point_axes, "status", "message", "wall_s"}
     left = len(todo)
     slot_dir = lend(left)
     spec_runs = [0, 0]
     with show_progress(console, spec.name, len(todo), quiet) as progress:
-        results = Parallel(return_as="generator_unordered", batch_size=1)(
-            delayed(studies.run_one)(i, spec.run_point, points[i], study.model, spec.warm_up,
-                                     os.getpid(), slot_dir) for i in todo)
+        calls = [partial(studies.run_one, i, spec.run_point, points[i], study.model, spec.warm_up,
+                         os.getpid(), slot_dir) for i in todo]
+        results = (in_threads(calls, threads) if threads else
+                   Parallel(return_as="generator_unordered", batch_size=1)(delayed(c.func)(*c.args)
+                                                                            for c in calls))
         starts: dict[int, dict] = {}
         try:
             for idx, row, arrays in results:

@@ -94,6 +94,56 @@ def test_cached_branch_gives_the_same_points_in_any_order():
         assert branches.CACHE_STATS["branch_hits"] == 2 and branches.CACHE_STATS["base_hits"] == 2
 
 
+def test_cached_branch_shared_by_threads_gives_the_same_points():
+    """The threads backend runs points of one scene at once: threads that walk the same cached
+    branch (and ask for its base state) at the same time give the same points as walks of
+    their own, and the cache made the walk once."""
+    import threading
+
+    sc = paper_scene("FF", slack=0.3, F=0.0, drag="morrison")
+    branches.clear_cache()
+    forces = (20.0, 6.0, 14.0, 3.0)
+    u0 = branches.cached_base_state(sc, 12).u
+    fresh = {F: branches.branch_through(sc.with_(F=F), u0, F, cache=False) for F in forces}
+    branches.clear_cache()
+    got = {}
+
+    def point(F):
+        u = branches.cached_base_state(sc, 12).u
+        got[F] = branches.branch_through(sc.with_(F=F), u, F)
+    threads = [threading.Thread(target=point, args=(F,)) for F in forces]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for F in forces:    # a walk of its own stops at F; the shared one may have gone further
+        k = len(fresh[F].F)
+        assert np.array_equal(got[F].F[:k], fresh[F].F) and np.array_equal(got[F].u[:k], fresh[F].u)
+    assert branches.CACHE_STATS["branch_misses"] == 1 and branches.CACHE_STATS["base_misses"] == 1
+
+
+def test_lru_makes_a_key_once_when_threads_ask_together():
+    import threading
+    import time
+    from collections import OrderedDict
+
+    cache, made = OrderedDict(), []
+
+    def make():
+        made.append(1)
+        time.sleep(0.1)
+        return object()
+    out = []
+    threads = [threading.Thread(target=lambda: out.append(branches.lru(cache, "k", make)))
+               for _ in range(3)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(made) == 1 and len({id(v) for v, _ in out}) == 1
+    assert sorted(hit for _, hit in out) == [False, True, True]
+
+
 def test_no_oscillation_below_onset_is_flagged():
     """Below F_cr the kicked rod returns to rest: no frequency is reported."""
     row = run_point({"bc": "cantilever", "direction": "towards-fixed", "slack": None,

@@ -20,7 +20,7 @@ NOISE = ("Traceback", "Warning", "leaked", "Exception ignored", "KeyboardInterru
 
 
 def _cmd(cfg, out, backend, *extra):
-    jobs = ["-j", "2"] if backend == "loky" else []
+    jobs = ["-j", "2"] if backend in ("loky", "threads") else []
     return [sys.executable, "-m", "rodsweep", "run", str(cfg), "-o", str(out), "--backend",
             backend, *jobs, *extra]
 
@@ -84,7 +84,8 @@ def _interrupt_and_resume(tmp_path, straight, sig, backend, delay, k):
 
 
 @pytest.mark.parametrize("sig, backend, delay", [(signal.SIGTERM, "loky", 0.3),
-                                                 (signal.SIGINT, "sequential", 0.4)])
+                                                 (signal.SIGINT, "sequential", 0.4),
+                                                 (signal.SIGINT, "threads", 0.4)])
 def test_signal_keeps_finished_rows_and_resume_completes(tmp_path, straight, sig, backend, delay):
     n_done = _interrupt_and_resume(tmp_path, straight, sig, backend, delay, 0)
     assert n_done < 6                # the signal did land inside the sweep
@@ -95,7 +96,7 @@ def test_signals_at_random_moments(tmp_path, straight):
     rng = random.Random(12)
     for k in range(20):
         sig = rng.choice([signal.SIGINT, signal.SIGTERM])
-        backend = rng.choice(["loky", "sequential"])
+        backend = rng.choice(["loky", "sequential", "threads"])
         _interrupt_and_resume(tmp_path, straight, sig, backend, rng.uniform(0.0, 1.2), k)
 
 

@@ -180,13 +180,17 @@ def test_linear_row_reads_the_onset_another_worker_computed(tmp_path, monkeypatc
     crit._ONSETS.clear()
     ref = crit.run_point({**point, "method": "linear"}, study)
     crit._ONSETS.clear()
-    monkeypatch.setattr(shared, "current", shared.Shared(tmp_path / "shared"))
-    crit.run_point({**point, "method": "bisection"}, study)
-    crit._ONSETS.clear()
+    store = shared.Shared(tmp_path / "shared")
+    shared.set_current(store)
+    try:
+        crit.run_point({**point, "method": "bisection"}, study)
+        crit._ONSETS.clear()
 
-    def boom(*args, **kwargs):
-        raise AssertionError("the linear onset was computed again")
-    monkeypatch.setattr(crit, "linear_onset", boom)
-    row = crit.run_point({**point, "method": "linear"}, study)
-    assert row["F_cr"] == ref["F_cr"] and shared.current.hits == 1
+        def boom(*args, **kwargs):
+            raise AssertionError("the linear onset was computed again")
+        monkeypatch.setattr(crit, "linear_onset", boom)
+        row = crit.run_point({**point, "method": "linear"}, study)
+    finally:
+        shared.set_current(None)
+    assert row["F_cr"] == ref["F_cr"] and store.hits == 1
     crit._ONSETS.clear()

@@ -57,6 +57,9 @@ def test_jobs_do_not_change_results_and_failures_give_exit_3(tmp_path):
     assert all(m.startswith("ValueError: unlucky") for m in table["message"][table["F"] == 13.0])
     assert set(table["status"][table["F"] != 13.0]) == {"done"}
     assert "failed: " in two.stderr                   # per-point message above the progress bar
+    threads, p3 = _run(tmp_path, "threads", "-j", "2", "--backend", "threads")
+    assert threads.exit_code == 3, threads.output
+    _assert_same(_table(p1), _table(p3))
 
 
 def test_quiet_prints_nothing_on_stderr(tmp_path):
@@ -82,12 +85,45 @@ def test_dask_cluster_matches_loky(tmp_path):
     _assert_same(_table(p_loky), _table(p_dask))
 
 
-def test_interrupt_marks_remaining_points(tmp_path):
+@pytest.mark.parametrize("backend, jobs", [("sequential", 1), ("threads", 2)])
+def test_interrupt_marks_remaining_points(tmp_path, backend, jobs):
+    """A KeyboardInterrupt inside a point (in threads: re-raised in the sweep's thread) stops
+    the sweep and marks every row interrupted."""
     study = parse_study("study: toy_interrupt\nsweep: {F: [1, 2, 3]}\n", "int.yaml")
-    summary = sweep.run_study(study, out=tmp_path / "int.h5", backend="sequential", quiet=True)
+    summary = sweep.run_study(study, out=tmp_path / "int.h5", backend=backend, jobs=jobs,
+                              quiet=True)
     assert summary.exit_code == 130 and summary.n_interrupted == 3
     table, _ = store.read_table(tmp_path / "int.h5")
     assert list(table["status"]) == ["interrupted"] * 3
+
+
+def test_in_threads_runs_every_call_concurrently_and_closing_stops_new_ones():
+    """The threads backend's pool: results in finishing order, two calls at once, a raising
+    call re-raised, and no call started after the consumer closed the generator."""
+    import threading
+    import time
+    running, most, started = [0], [0], []
+    lock = threading.Lock()
+
+    def call(k):
+        with lock:
+            running[0] += 1
+            most[0] = max(most[0], running[0])
+            started.append(k)
+        time.sleep(0.05 * (3 - k % 3))
+        with lock:
+            running[0] -= 1
+        return k
+    calls = [lambda k=k: call(k) for k in range(6)]
+    assert sorted(sweep.in_threads(calls, 2)) == list(range(6)) and most[0] == 2
+    started.clear()
+    gen = sweep.in_threads(calls, 2)
+    next(gen)
+    gen.close()
+    time.sleep(0.4)
+    assert len(started) <= 3          # the two running when closed, at most one more before
+    with pytest.raises(ZeroDivisionError):
+        list(sweep.in_threads([lambda: 1, lambda: 1 / 0], 2))
 
 
 def test_bad_options_exit_2(tmp_path):
@@ -221,8 +257,8 @@ def test_workers_record_their_start_up_and_points_run_longest_first(tmp_path):
 
 def test_auto_backend_runs_small_sweeps_in_process_and_loky_forces_workers(tmp_path):
     """--backend auto (the default) runs a sweep whose estimated work is below what starting
-    the workers costs in the calling process, and says so; --backend loky starts workers; both
-    give the same table."""
+    the workers costs in threads of the calling process, and says so; --backend loky starts
+    workers; both give the same table."""
     cfg = tmp_path / "small.yaml"
     cfg.write_text("study: critical\nsweep: {bc: [FF, PF], slack: 0.2, drag: morrison, "
                    "method: linear}\nforce: {bracket: [0.5, 30.0], F_max: 30.0}\nsolver: {n_elements: 10}\n")
@@ -239,7 +275,7 @@ def test_auto_backend_runs_small_sweeps_in_process_and_loky_forces_workers(tmp_p
         assert ("running in this process" in res.stderr) == (backend == "auto")
         import h5py
         with h5py.File(out, "r") as f:
-            assert f["critical"].attrs["backend_used"] == ("in-process" if backend == "auto"
+            assert f["critical"].attrs["backend_used"] == ("threads" if backend == "auto"
                                                            else "loky")
         tables[backend] = store.read_table(out)[0]
     for name in ("run_id", "F_cr", "onset", "n_runs"):

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import threading
 from collections import OrderedDict
 from dataclasses import dataclass
 
@@ -98,6 +99,7 @@ class _Walk:
         self.u, self.F, self.ds = u, F, ds
         self.Fl, self.Ul, self.Tl, self.folds = [F], [u.copy()], [1.0], []
         self.ok, self.started, self.message, self.its = ok, ok, message, 0
+        self.lock = threading.Lock()
         self.tau_u, self.tau_F = np.zeros(n), 1.0 / self.wF   # initial tangent: increasing F
         if ok:
             self.tau_u, self.tau_F = _tangent(self.system, u, F, self.tau_u, self.tau_F, self.w,
@@ -272,15 +274,37 @@ def scene_key(scene: Scene, n_elements: int) -> str:
     return hashlib.sha1(text.encode()).hexdigest()
 
 
+#: guards every per-process cache and the keys being made (the ``threads`` backend runs
+#: several points in one process)
+_LOCK = threading.Lock()
+_MAKING: dict = {}
+
+
 def lru(cache: OrderedDict, key, make, size: int = CACHE_SIZE):
     """``(cache[key], True)``, or ``(make(), False)`` stored under ``key``; the least recently
-    used entries beyond ``size`` are dropped. The per-process caches' one mechanism."""
-    if key in cache:
-        cache.move_to_end(key)
-        return cache[key], True
-    value = cache[key] = make()
-    while len(cache) > size:
-        cache.popitem(last=False)
+    used entries beyond ``size`` are dropped. The per-process caches' one mechanism. Thread
+    safe: a thread that asks for a key another thread is making waits for it instead of making
+    it again (if the maker raises, the next one tries)."""
+    while True:
+        with _LOCK:
+            if key in cache:
+                cache.move_to_end(key)
+                return cache[key], True
+            busy = _MAKING.get((id(cache), key))
+            if busy is None:
+                mine = _MAKING[(id(cache), key)] = threading.Event()
+                break
+        busy.wait()
+    try:
+        value = make()
+        with _LOCK:
+            cache[key] = value
+            while len(cache) > size:
+                cache.popitem(last=False)
+    finally:
+        with _LOCK:
+            del _MAKING[(id(cache), key)]
+        mine.set()
     return value, False
 
 
@@ -316,11 +340,12 @@ def branch_through(scene: Scene, base_u: np.ndarray, F: float, *, max_points: in
         CACHE_STATS["branch_hits" if hit else "branch_misses"] += 1
     else:
         walk = start()
-    while walk.ok and not walk.folds and walk.F < F and len(walk.Fl) < max_points:
-        if not walk.advance():
-            break
-        if walk.F < 0:     # back below F = 0 after a fold: nothing more to walk
-            walk.ok = False
-            break
-        walk.adapt()
-    return walk.branch(scene, F)
+    with walk.lock:        # one thread at a time resumes a cached walk
+        while walk.ok and not walk.folds and walk.F < F and len(walk.Fl) < max_points:
+            if not walk.advance():
+                break
+            if walk.F < 0:     # back below F = 0 after a fold: nothing more to walk
+                walk.ok = False
+                break
+            walk.adapt()
+        return walk.branch(scene, F)

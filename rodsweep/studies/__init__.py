@@ -120,8 +120,9 @@ def run_one(idx: int, run_point: str, point: dict, study, warm_up: str, parent_p
         t0 = time.perf_counter()
     _started = True
     arrays = None
-    slots.current = spare = slots.Slots(slot_dir) if slot_dir else None
-    shared.current = shared.Shared(Path(slot_dir) / "shared") if slot_dir else None
+    spare = slots.Slots(slot_dir) if slot_dir else None
+    slots.set_current(spare)
+    shared.set_current(shared.Shared(Path(slot_dir) / "shared") if slot_dir else None)
     try:
         out = resolve(run_point)(dict(point), study)
         if not isinstance(out, dict):
@@ -133,7 +134,8 @@ def run_one(idx: int, run_point: str, point: dict, study, warm_up: str, parent_p
         row = {"status": "failed", "message": f"{type(exc).__name__}: {exc}"}
         arrays = None
     finally:
-        slots.current = shared.current = None
+        slots.set_current(None)
+        shared.set_current(None)
     row["wall_s"] = time.perf_counter() - t0
     if spare is not None and spare.speculated:
         row["_spec"] = (spare.speculated, spare.wasted)

@@ -77,7 +77,7 @@ def _onset(scene, u, *, F_max: float, rtol: float = 1e-5):
                 hashlib.sha1(np.ascontiguousarray(u, dtype=np.float64).tobytes()).hexdigest()))
 
     def make():
-        store = shared.current
+        store = shared.current()
         on = store.get(key) if store is not None else None
         if on is None:
             on = linear_onset(scene, u, F_max=F_max, rtol=rtol)
@@ -157,8 +157,8 @@ def _bisection_row(point, study, scene, eq, solver, refine) -> dict:
         # idle cores of the sweep (rodsweep.slots) start the runs the search may ask for next
         if start == "rest":
             return rest_threshold(sc, u, solver=slv, ramp=force.ramp, seed=at,
-                                  spare=slots.current, **common)
-        return bisect_threshold(sc, u, solver=slv, seed=at, spare=slots.current, **common)
+                                  spare=slots.current(), **common)
+        return bisect_threshold(sc, u, solver=slv, seed=at, spare=slots.current(), **common)
 
     found = {s: threshold(s, scene, eq.u, solver, seed) for s in starts}
     th = found[starts[0]]
