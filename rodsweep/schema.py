@@ -165,7 +165,9 @@ class SolverModel(_Model):
     #: richardson: every measured value also at 2N (and dt / 2), extrapolated (docs/accuracy.md)
     refine: Literal["none", "richardson"] = "none"
     #: frequency study: the analysed window is at most min(40 s, window_cycles periods) and the
-    #: run stops once its steady part covers it; null: the fixed 40 s window (docs/accuracy.md)
+    #: run stops once its steady part covers it; null: the fixed 40 s window (docs/accuracy.md).
+    #: Planar runs only: 3D runs stop on two agreeing windows of min(40 s, a third of the run)
+    #: (solve.motion3d), which a quasi-periodic motion's slower second frequency needs
     window_cycles: Optional[Annotated[Num, Field(ge=8)]] = 30.0
 
     def build(self) -> Solver:

@@ -231,31 +231,39 @@ print(json.dumps({"fresh_pool_s": t1 - t0, "reused_pool_s": time.perf_counter() 
 def scaling(cfgs, repeat: int, cache: Path, dask: bool = True) -> dict:
     out = {}
     for cfg in cfgs:
-        runs = {"j1": [], "j2": [], "j2auto": [], "dask2": [], "baseline_s": [], "capacity": []}
+        runs = {"j1": [], "j2": [], "j2auto": [], "j2threads": [], "dask2": [], "baseline_s": [],
+                "capacity": []}
         for _ in range(repeat):
             runs["baseline_s"].append(baseline())
             runs["capacity"].append(capacity(1)["capacity"])
             runs["j1"].append(cli_run(cfg, 1, cache))
             runs["j2"].append(cli_run(cfg, 2, cache))                    # --backend loky: workers
             runs["j2auto"].append(cli_run(cfg, 2, cache, backend="auto"))  # what a user gets
+            runs["j2threads"].append(cli_run(cfg, 2, cache, backend="threads"))
             if dask:
                 runs["dask2"].append(cli_run(cfg, 2, cache, backend="dask"))
             else:
                 runs["dask2"].append({"wall_s": math.nan, "sweep_wall_s": math.nan})
         med = {k: statistics.median(r["wall_s"] for r in runs[k])
-               for k in ("j1", "j2", "j2auto", "dask2")}
+               for k in ("j1", "j2", "j2auto", "j2threads", "dask2")}
         sweep = {k: statistics.median(r["sweep_wall_s"] for r in runs[k]) for k in ("j1", "j2", "dask2")}
         work = statistics.median(sum(r["point_wall_s"]) for r in runs["j1"])
         longest = statistics.median(max(r["point_wall_s"]) for r in runs["j1"])
+        fixed = med["j1"] - work     # what a second core cannot share: start-up, file, table
         out[cfg.stem] = {
             "runs": runs, "median_wall_s": med,
             "speedup_j2_over_j1": med["j1"] / med["j2"],
             "speedup_j2auto_over_j1": med["j1"] / med["j2auto"],
+            "speedup_j2threads_over_j1": med["j1"] / med["j2threads"],
             "backend_used_auto": runs["j2auto"][0].get("backend_used", ""),
             "dask2_efficiency": med["j1"] / (2 * med["dask2"]),
             "points": len(runs["j1"][0]["point_wall_s"]),
             "point_work_s_j1": work, "longest_point_s_j1": longest,
             "ideal_speedup_2_workers": work / max(longest, work / 2),
+            "fixed_s_j1": fixed,
+            # Amdahl: the fixed part once, the points on 2 cores at best (speculation can split
+            # a long bisection point, so the bound takes half the work, not the longest point)
+            "bound_speedup_2_cores_with_fixed": med["j1"] / (fixed + work / 2),
             "median_capacity": statistics.median(runs["capacity"]),
             "median_baseline_s": statistics.median(runs["baseline_s"]),
             "j1_wall_in_baselines": med["j1"] / statistics.median(runs["baseline_s"]),
@@ -263,6 +271,8 @@ def scaling(cfgs, repeat: int, cache: Path, dask: bool = True) -> dict:
         print(f"{cfg.stem}: -j1 {med['j1']:.1f} s, -j2 {med['j2']:.1f} s "
               f"(speed-up {med['j1'] / med['j2']:.2f}, ideal {out[cfg.stem]['ideal_speedup_2_workers']:.2f}), "
               f"-j2 auto {med['j2auto']:.1f} s ({out[cfg.stem]['backend_used_auto']}), "
+              f"-j2 threads {med['j2threads']:.1f} s (speed-up {med['j1'] / med['j2threads']:.2f}; "
+              f"bound with the fixed {fixed:.1f} s: {out[cfg.stem]['bound_speedup_2_cores_with_fixed']:.2f}), "
               f"dask 2 workers {med['dask2']:.1f} s (efficiency {out[cfg.stem]['dask2_efficiency']:.2f}); "
               f"machine capacity {out[cfg.stem]['median_capacity']:.2f}",
               flush=True)
