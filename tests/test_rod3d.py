@@ -208,6 +208,45 @@ def test_jacobian_matches_finite_differences(drag, ends, pin):
             assert np.abs(A - Afd).max() <= 3e-8 * max(1.0, np.abs(Afd).max())
 
 
+@pytest.mark.parametrize("ends,pin", [(("clamped", "free"), "spherical"),
+                                      (("pinned", "clamped"), "hinge"),
+                                      (("free", "free"), "spherical")])
+def test_band_factor_and_lu_solve_match_dense_solve(ends, pin):
+    """One factorization of the step's iteration matrix (ck = 1, cv = gamma/(beta dt), ca =
+    (1 - am)/((1 - af) beta dt^2) at dt = 0.01) and of the acceleration-level matrix (zero
+    diagonal blocks: pivoting needed) serves several right-hand sides; the solutions match
+    np.linalg.solve of the band expanded to dense, and band_solve gives the same."""
+    rng = np.random.default_rng(5)
+    N = 5
+    dt = 0.01
+    am, af, gamma, beta = K.galpha_coefficients(0.8)
+    coef = [(1.0, gamma / (beta * dt), (1 - am) / ((1 - af) * beta * dt * dt), 0),
+            (0.0, 0.0, 1.0, 1)]
+    for ck, cv, ca, mode in coef:
+        p, c, u, v, acc = _random_case(rng, N, "morrison", ends, pin)
+        n = u.shape[0]
+        B = np.empty((n, K.BW))
+        K.assemble(u, v, acc, 0.3, p, c, ck, cv, ca, mode, np.empty(n), B)
+        A = _dense(B, n)
+        F = B.copy()
+        piv, last = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+        assert K.band_factor(F, piv, last, n) == K.OK
+        assert np.any(piv != np.arange(n))
+        assert np.all(last >= np.arange(n)) and np.all(last <= np.arange(n) + K.KL + K.KU)
+        factors = F.copy()
+        for _ in range(3):
+            b = rng.normal(size=n)
+            x = b.copy()
+            K.band_lu_solve(F, piv, last, x, n)
+            ref = np.linalg.solve(A, b)
+            assert np.abs(x - ref).max() <= 1e-9 * np.abs(ref).max()
+            assert np.abs(A @ x - b).max() <= 1e-13 * np.abs(A).max() * np.abs(x).max()
+            y = b.copy()
+            assert K.band_solve(B.copy(), y, n) == K.OK
+            assert np.array_equal(x, y)
+        assert np.array_equal(F, factors)
+
+
 # ----------------------------------------------------------------------- planar reduction
 def _arrays2d(sc, N):
     """rod2d's p, c of a scene (written out here so the test does not depend on the planar

@@ -453,56 +453,87 @@ def assemble(u, v, acc, t, p, c, ck, cv, ca, mode, R, B):
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def band_solve(B, rhs, n):
-    """Solve A x = rhs in place by banded Gaussian elimination with partial pivoting (as rod2d),
-    tracking each row's last nonzero column so that updates skip the empty part of the band
-    (the 11-unknown blocks leave most of the 2 KL + KU + 1 band empty). ``B`` is destroyed.
+    """Solve A x = rhs in place (x returned in ``rhs``) by banded Gaussian elimination with
+    partial pivoting: :func:`band_factor` then :func:`band_lu_solve`. ``B`` is destroyed.
     Returns OK or SINGULAR."""
+    piv = np.empty(n, dtype=np.int64)
     last = np.empty(n, dtype=np.int64)
+    st = band_factor(B, piv, last, n)
+    if st == OK:
+        band_lu_solve(B, piv, last, rhs, n)
+    return st
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def band_factor(B, piv, last, n):
+    """Banded LU with partial pivoting in place (LINPACK's dgbfa order, as rod2d), skipping the
+    empty part of the band: ``last[r]`` (int64, (n,)) tracks row r's last nonzero column, from
+    the assembled band and then through the row swaps and the fill, so that a swap and an update
+    touch columns up to it only (the 11-unknown blocks leave most of the 2 KL + KU + 1 band
+    empty). On return ``B`` holds U on and above the diagonal and the multipliers in the
+    sub-diagonal slots, ``piv`` (int64, (n,)) the row swaps and ``last`` U's last column per
+    row, for :func:`band_lu_solve`. Returns OK or SINGULAR."""
     for r in range(n):
         last[r] = r
-        for idx in range(BW - 1, -1, -1):
+        for idx in range(BW - 1, KL, -1):
             if B[r, idx] != 0.0:
                 last[r] = min(r + idx - KL, n - 1)
                 break
     for k in range(n):
         rmax = min(k + KL, n - 1)
-        piv = k
+        pk = k
         amax = abs(B[k, KL])
         for r in range(k + 1, rmax + 1):
             a = abs(B[r, k - r + KL])
             if a > amax:
                 amax = a
-                piv = r
+                pk = r
         if not (amax > 0.0) or not math.isfinite(amax):
             return SINGULAR
-        if piv != k:
-            cmax = max(last[k], last[piv])
+        piv[k] = pk
+        if pk != k:
+            cmax = max(last[k], last[pk])
             for col in range(k, cmax + 1):
                 tmp = B[k, col - k + KL]
-                B[k, col - k + KL] = B[piv, col - piv + KL]
-                B[piv, col - piv + KL] = tmp
-            tmp = rhs[k]
-            rhs[k] = rhs[piv]
-            rhs[piv] = tmp
+                B[k, col - k + KL] = B[pk, col - pk + KL]
+                B[pk, col - pk + KL] = tmp
             li = last[k]
-            last[k] = last[piv]
-            last[piv] = li
+            last[k] = last[pk]
+            last[pk] = li
         d = B[k, KL]
         ck = last[k]
         for r in range(k + 1, rmax + 1):
             lf = B[r, k - r + KL] / d
+            B[r, k - r + KL] = lf
             if lf != 0.0:
                 for col in range(k + 1, ck + 1):
                     B[r, col - r + KL] -= lf * B[k, col - k + KL]
-                rhs[r] -= lf * rhs[k]
                 if ck > last[r]:
                     last[r] = ck
+    return OK
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def band_lu_solve(B, piv, last, rhs, n):
+    """Solve A x = rhs in place with the factors of :func:`band_factor` (``B``, ``piv``,
+    ``last`` unchanged, so one factorization serves many right-hand sides). The back
+    substitution runs over row k's columns up to ``last[k]`` only and adds the nearest unknown
+    last (rod2d's order: the other products need not wait for it)."""
+    for k in range(n):
+        pk = piv[k]
+        if pk != k:
+            tmp = rhs[k]
+            rhs[k] = rhs[pk]
+            rhs[pk] = tmp
+        x = rhs[k]
+        if x != 0.0:
+            for d in range(1, min(KL, n - 1 - k) + 1):
+                rhs[k + d] -= B[k + d, KL - d] * x
     for k in range(n - 1, -1, -1):
         s = rhs[k]
-        for col in range(k + 1, last[k] + 1):
+        for col in range(last[k], k, -1):
             s -= B[k, col - k + KL] * rhs[col]
         rhs[k] = s / B[k, KL]
-    return OK
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
