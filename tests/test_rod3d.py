@@ -609,6 +609,75 @@ def test_free_rod_conserves_energy_and_angular_momentum_to_second_order():
     assert _slope(dts, eE) > 1.7 and _slope(dts, eL) > 1.7
 
 
+def _newton_run(sc, st0, N, dt, n_steps, every, tol, rho_inf=0.8, **kw):
+    """The same integration as :func:`M.integrate3d` (consistent start, steps and velocity
+    projection, no retries) with Newton's method (``step`` with ``chord`` False) driven from
+    Python: saved u (n_save, 11N+7) and E_B + E_K (n_save)."""
+    st = M.consistent3d(sc, st0, **kw)
+    p, c = M.kernel_arrays3d(sc, N, **kw)
+    n = st.u.shape[0]
+    u, v, a, acc = st.u, st.v, st.a, st.acc
+    R, B = np.empty(n), np.empty((n, K.BW))
+    none = np.empty(0, dtype=np.int64)
+    e2 = np.empty(2)
+    K.energies(u, v, p, c, e2)
+    out, E = [u.copy()], [e2.sum()]
+    t = st.t
+    for s in range(n_steps):
+        status, _ = K.step(u, v, a, acc, t, dt, p, c, rho_inf, tol, 20, R, B, False, B, none,
+                           none, np.zeros(2))
+        assert status == K.OK
+        assert K.project_velocity(u, v, p, c, B, R) == K.OK
+        t += dt
+        if (s + 1) % every == 0:
+            out.append(u.copy())
+            K.energies(u, v, p, c, e2)
+            E.append(e2.sum())
+    return np.array(out), np.array(E)
+
+
+def test_chord_run_matches_newton_run():
+    """FF, slack 0.3, F = 20 N/m, Morrison drag, kicked in and out of the plane (N = 12, 10 s,
+    dt = 0.01): run's chord iteration against Newton, both at newton_tol = 1e-13. Measured: max
+    |r_chord - r_Newton| = 1.4e-14 L, where halving dt moves the trajectory by 1.3e-3 L; the
+    chord at the default 1e-9 is within 7e-10 L of the 1e-13 Newton run."""
+    N = 12
+    sc = paper_scene("FF", slack=0.3, F=20.0, drag="morrison",
+                     perturbation=Perturbation(amplitude=20.0, duration=0.5))
+    kw = dict(pert_direction=(0.0, 0.6, 0.8))
+    st = M.rest_state3d(buckled_ff(0.3, N))
+    U, _ = _newton_run(sc, st, N, 0.01, 1000, 10, 1e-13, **kw)
+    r_newton = M.positions(U)
+    run = {}
+    for dt, tol in ((0.01, 1e-13), (0.005, 1e-13), (0.01, 1e-9)):
+        tr = M.integrate3d(sc, st, n_elements=N, dt=dt, t_end=10.0, save_dt=0.1, newton_tol=tol,
+                           **kw)
+        assert tr.ok and tr.retried_steps == 0
+        run[dt, tol] = tr.r
+    assert np.abs(run[0.01, 1e-13][..., 2]).max() > 0.1 * ROD.L   # out of the plane
+    halving = np.abs(run[0.005, 1e-13] - run[0.01, 1e-13]).max()
+    assert halving > 1e-4 * ROD.L
+    assert np.abs(run[0.01, 1e-13] - r_newton).max() < 1e-12 * ROD.L
+    assert np.abs(run[0.01, 1e-9] - r_newton).max() < 1e-5 * halving
+
+
+def test_chord_energy_drift_not_worse_than_newton():
+    """The undamped free rod of the energy test above (rho_inf = 1, N = 12, dt = 0.01, 4 s) at the
+    default newton_tol = 1e-9: the chord's energy drift is Newton's to 1e-5 (measured
+    6.866625e-4 against 6.866558e-4; at 1e-11 equal to 9 digits)."""
+    N = 12
+    sc = paper_scene("cantilever")
+    ff = dict(ends=("free", "free"))
+    u, v = _free_rod_state(N)
+    tr = M.integrate3d(sc, M.rest_state3d(u, v=v), n_elements=N, dt=0.01, rho_inf=1.0,
+                       t_end=4.0, save_dt=0.04, **ff)
+    assert tr.ok
+    E = tr.E_B + tr.E_K
+    _, En = _newton_run(sc, M.rest_state3d(u, v=v), N, 0.01, 400, 4, 1e-9, rho_inf=1.0, **ff)
+    drift, drift_newton = (np.abs(x - x[0]).max() / x[0] for x in (E, En))
+    assert drift <= (1 + 1e-4) * drift_newton
+
+
 @pytest.mark.parametrize("bc,drag,pin", [("cantilever", "stokes", "spherical"),
                                          ("cantilever", "morrison", "spherical"),
                                          ("FF", "morrison", "spherical"),

@@ -32,7 +32,8 @@ nodes with the tangent ``t = (d3_{i-1} + d3_i) / |...|`` (planar: exactly rod2d'
 perturbation dead load ``amp (s/L) sin(pi t/dur) e`` along the unit vector e for t < dur.
 
 Time stepping: generalized-alpha for constrained systems (Arnold & Bruls 2007) with Chung &
-Hulbert parameters, as rod2d; velocity post-stabilization after each step.
+Hulbert parameters, as rod2d, each step solved by rod2d's chord iteration (:func:`step`);
+velocity post-stabilization after each step.
 
 Every kernel is compiled with ``error_model="numpy"``: a division by zero gives inf/NaN (caught
 as NOT_FINITE or SINGULAR) instead of raising.
@@ -43,6 +44,8 @@ from typing import NamedTuple
 
 import numpy as np
 from numba import njit
+
+from rodsweep.model.kernels import rod2d as _rod2d
 
 # integer codes (0..2 as rod2d)
 BC_FREE, BC_PINNED, BC_CLAMPED, BC_HINGE = 0, 1, 2, 3
@@ -70,6 +73,17 @@ BW = 2 * KL + KU + 1
 
 # status codes
 OK, NEWTON_FAILED, NOT_FINITE, SINGULAR = 0, 1, 2, 3
+#: a chord iteration that contracts the increment by less than this re-factors the Jacobian.
+#: Not rod2d's 1/32: a 3D factorization costs 2.2 iterations (45 against 20 us at N = 20; 2D:
+#: 1.5), so re-factoring pays later. Measured on 40 s runs at N = 20 (docs/performance.md
+#: section 6.8): 1/32 re-factored 2.6 times per step on the smoke-3d cantilever (0.97x Newton's
+#: speed), 1/8 once (1.3-1.4x), with the same or better speed on FF, PF and undamped FF; 1/4
+#: exhausted max_newton on undamped FF (460 retried steps).
+CHORD_THETA = 1.0 / 8.0
+# REUSE_ITS and CHORD_KAPPA are rod2d's (tuned there, docs/performance.md section 1). numba
+# freezes them into this module's compiled code and its cache is keyed on this file only:
+# after changing them in rod2d, touch this file (or clear the cache).
+REUSE_ITS, CHORD_KAPPA = _rod2d.REUSE_ITS, _rod2d.CHORD_KAPPA
 
 BLK = 11     # unknowns per segment
 
@@ -792,9 +806,31 @@ def galpha_coefficients(rho_inf):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def step(u, v, a, acc, t, dt, p, c, rho_inf, tol, max_it, R, B):
-    """One generalized-alpha step from t to t + dt in place (as rod2d). Returns (status, its).
-    Convergence: max |du| over positions / L and quaternion components <= tol."""
+def step(u, v, a, acc, t, dt, p, c, rho_inf, tol, max_it, R, B, chord, B2, piv, last, lu):
+    """One generalized-alpha step from t to t + dt in place, from the constant-acceleration
+    predictor, by rod2d.step's two iterations. Returns (status, iterations); on failure the
+    state is garbage and the caller restores it. Convergence is measured by the increment,
+    max |du| over positions / L and quaternion components (multipliers not counted).
+
+    ``chord`` False: Newton's method, a new Jacobian assembled into ``B`` and factored by
+    :func:`band_solve` every iteration, stopped when the increment is <= tol. ``B2``, ``piv``,
+    ``last`` and ``lu`` unused.
+
+    ``chord`` True (:func:`run`): the chord method (simplified Newton; Hairer & Wanner, Solving
+    ODEs II, section IV.8) with rod2d's rules and constants: the Jacobian of the first iterate
+    is factored once into ``B`` (:func:`band_factor`; ``piv`` and ``last`` hold its pivots and
+    row ends) and the later iterations assemble the residual into the scratch band ``B2`` and
+    do two triangular solves (:func:`band_lu_solve`). It stops when the increment is <= tol or
+    when the estimated error theta / (1 - theta) |d_k| (theta = |d_k| / |d_(k-1)|) is <=
+    CHORD_KAPPA tol; theta >= CHORD_THETA re-factors at the current iterate. A step whose
+    predecessor of the same size took at most REUSE_ITS iterations starts from that step's
+    factors (``lu`` = [step size of the factors in ``B`` (0: none), iterations of the last
+    step], updated here); a non-finite increment from those old factors re-factors at once.
+    With reused factors a step depends on the steps before it (a run cut into chunks can differ
+    from one run by O(tol)). REUSE_ITS and CHORD_KAPPA are rod2d's; CHORD_THETA is 1/8, not
+    rod2d's 1/32 (a 3D factorization costs more iterations; measured, see its comment).
+    Measured on 40 s runs at N = 20 (docs/performance.md section 6.8): 1.3-1.7x faster than
+    Newton, 3.2-5.7 iterations per step against Newton's 3.0-4.8."""
     n = u.shape[0]
     L = p[P_L]
     am, af, gamma, beta = galpha_coefficients(rho_inf)
@@ -809,11 +845,33 @@ def step(u, v, a, acc, t, dt, p, c, rho_inf, tol, max_it, R, B):
     cvv = gamma / (beta * dt)
     caa = (1.0 - am) / ((1.0 - af) * beta * dt * dt)
     t1 = t + dt
+    # the factors in B of an earlier step of this size, when that step was nearly linear
+    fresh = not (chord and lu[0] == dt and lu[1] <= REUSE_ITS)
+    stale = not fresh
+    prev = 0.0
     for it in range(1, max_it + 1):
-        assemble(u, v, acc, t1, p, c, 1.0, cvv, caa, np.int64(0), R, B)
+        if chord and not fresh:
+            assemble(u, v, acc, t1, p, c, 1.0, cvv, caa, np.int64(0), R, B2)
+        else:
+            assemble(u, v, acc, t1, p, c, 1.0, cvv, caa, np.int64(0), R, B)
         for k in range(n):
             R[k] = -R[k]
-        st = band_solve(B, R, n)
+        if not chord:
+            st = band_solve(B, R, n)
+        elif fresh:
+            st = band_factor(B, piv, last, n)
+            lu[0] = dt if st == OK else 0.0
+            if st == OK:
+                band_lu_solve(B, piv, last, R, n)
+            fresh = False
+            stale = False
+        else:
+            st = OK
+            band_lu_solve(B, piv, last, R, n)
+            if stale and not np.all(np.isfinite(R)):
+                fresh = True     # an earlier step's Jacobian failed here: a new one
+                prev = 0.0
+                continue
         if st != OK:
             return st, it
         err = 0.0
@@ -830,7 +888,14 @@ def step(u, v, a, acc, t, dt, p, c, rho_inf, tol, max_it, R, B):
                 if e > err:
                     err = e
         if err <= tol:
+            lu[1] = it
             return OK, it
+        if chord and prev > 0.0 and err < prev and err * err <= CHORD_KAPPA * tol * (prev - err):
+            lu[1] = it       # estimated error theta / (1 - theta) |d_k| <= kappa tol
+            return OK, it
+        if chord and prev > 0.0 and err >= CHORD_THETA * prev:
+            fresh = True     # slow contraction: a new Jacobian at this iterate
+        prev = err
     return NEWTON_FAILED, max_it
 
 
@@ -881,7 +946,9 @@ def _save(k, t, dyn, p, c, rec, e2):
 def run(dyn, model, t0, dt, n_steps, save_every, rec):
     """Integrate ``n_steps`` steps of size ``dt`` from ``t0`` in place on ``dyn`` with the
     parameters and controls of ``model``, saving every ``save_every`` steps into ``rec`` (sample
-    0 = the initial state; 0 saves nothing); the contract of rod2d.run.
+    0 = the initial state; 0 saves nothing); the contract of rod2d.run. Each step is solved by
+    the chord iteration of :func:`step`, whose factors (band ``LU``) are kept from step to step
+    apart from ``B``, the scratch of the chord's assemblies and of the velocity projection.
 
     A failing step (Newton not converged, singular matrix, non-finite increment) is retried as
     2, 4, ... 2**max_halvings sub-steps; if every level fails the run stops at the last good
@@ -905,6 +972,11 @@ def run(dyn, model, t0, dt, n_steps, save_every, rec):
     e2 = np.empty(2)
     pw0 = np.empty(3)
     pw1 = np.empty(3)
+    LU = np.empty((n, BW))              # the chord's factors, kept from step to step (B is the
+    piv = np.empty(n, dtype=np.int64)   # chord's assembly scratch and then the projection's)
+    last = np.empty(n, dtype=np.int64)
+    lu = np.zeros(2)                    # the step size of the factors in LU (0: none), the
+    #                                     iterations of the last step
     stats[:] = 0
     t = t0
     powers(u, v, t, p, c, pw0)
@@ -927,7 +999,8 @@ def run(dyn, model, t0, dt, n_steps, save_every, rec):
             pa = pw0.copy()
             wk = work.copy()
             for _ in range(nsub):
-                st, its = step(u, v, a, acc, tt, h_sub, p, c, rho_inf, tol, max_it, R, B)
+                st, its = step(u, v, a, acc, tt, h_sub, p, c, rho_inf, tol, max_it, R, LU,
+                               True, B, piv, last, lu)
                 stats[2] += its
                 if its > stats[4]:
                     stats[4] = its
