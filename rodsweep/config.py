@@ -141,10 +141,11 @@ class Study:
         state = 5 * N + 2                        # unknowns of the planar rod
         sample = 8 * (2 * state + 9 * (N + 1))   # bytes per saved sample: u, v and derived arrays
         per, worst, run_steps, key, cpu, run_bytes, stored = 0.0, 0.0, 0.0, "t_end", None, 0.0, 0.0
+        gil = None    # the part of cpu spent in Python (holding the GIL), not in the kernels
         save = max(m.output.save_dt, dt)
         if name == "simulate":
             per = worst = run_steps = math.ceil(t_end / dt)
-            cpu = n * (per * step_s + static_s)
+            cpu, gil = n * (per * step_s + static_s), n * static_s
             run_bytes = (t_end / save + 1) * sample
             stored = n * (t_end / save + 1) * 8 * (4 * (N + 1) + 3 * len(m.output.points) + 6)
         elif name == "frequency":
@@ -156,6 +157,7 @@ class Study:
             three = worst * step3d_s
             cpu = n * ({"planar": per * step_s, "3d": three}.get(m.model, per * step_s + three)
                        + static_s)
+            gil = n * static_s
             run_bytes = (t_max / save + 1) * sample
             stored = n * 4000 * 6 * 8 if m.output.traces else 0.0
         elif name == "critical":
@@ -170,14 +172,16 @@ class Study:
                 per, worst, run_steps, key = n_bis * per_bis / n, worst_bis, t_max / dt, "t_max"
                 run_bytes = (t_max / save + 1) * sample
             cpu = n_bis * (runs * 2 * t_end / dt * step_s + static_s) + (n - n_bis) * linear_s
+            gil = n_bis * static_s + (n - n_bis) * linear_s
             if m.model != "planar":   # the out-of-plane onset of every linear row
-                cpu += (n - n_bis) * limits.OOP_POINT_S * (N / 50) ** limits.OOP_EXPONENT
+                oop = (n - n_bis) * limits.OOP_POINT_S * (N / 50) ** limits.OOP_EXPONENT
+                cpu, gil = cpu + oop, gil + oop
         elif name == "basestate":
-            cpu = n * limits.BASESTATE_POINT_S * (N / 200) ** limits.BASESTATE_EXPONENT
+            cpu = gil = n * limits.BASESTATE_POINT_S * (N / 200) ** limits.BASESTATE_EXPONENT
             stored = n * 8 * 8 * (N + 1)
         return Work(n_points=n, steps_per_point=float(per), steps_worst=float(worst),
                     steps_per_run=float(run_steps), run_key=key, cpu_s=cpu, run_bytes=float(run_bytes),
-                    stored_bytes=float(stored))
+                    stored_bytes=float(stored), gil_s=gil)
 
     def resolved(self) -> dict:
         """Everything the sweep will use, for provenance."""
@@ -417,7 +421,9 @@ def _gb(n: float) -> str:
 class Work:
     """Estimated cost of a sweep (see :meth:`Study.work`): points after collapse; time steps
     per point (typical and worst case); CPU seconds (typical; None when the study is not one of
-    the built-ins); bytes one run holds and bytes the file will store."""
+    the built-ins); bytes one run holds and bytes the file will store; ``gil_s`` the part of
+    ``cpu_s`` spent in Python holding the GIL (statics, linear stability), not in the kernels
+    (None: unknown)."""
 
     n_points: int
     steps_per_point: float
@@ -427,6 +433,7 @@ class Work:
     cpu_s: float | None
     run_bytes: float
     stored_bytes: float
+    gil_s: float | None = None
 
     @property
     def steps_total(self) -> float:

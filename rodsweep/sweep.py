@@ -305,6 +305,22 @@ def in_process(study: Study, backend: str, jobs: int, n_todo: int) -> str:
     return ""
 
 
+def threads_pay(study: Study, jobs: int) -> str:
+    """Why ``auto`` runs a sweep in ``jobs`` threads of this process rather than on loky workers
+    ("" when it does not): the points' work is mostly in the integration kernels, which release
+    the GIL. From the cost model: in threads the Python part of the work (``Work.gil_s``: statics,
+    linear stability) runs one point at a time (:func:`in_threads`), so threads win while it is
+    at most the kernels' share per core plus a worker's start-up, gil_s <= cpu_s / jobs +
+    ``limits.WORKER_START_S``. Unknown costs (a plug-in study, cycles): workers."""
+    w = study.work()
+    if jobs < 2 or w.cpu_s is None or w.gil_s is None:
+        return ""
+    if w.gil_s <= w.cpu_s / jobs + limits.WORKER_START_S:
+        return (f"estimated work {w.cpu_s:.0f} s, of which {w.gil_s:.0f} s in Python (holding the "
+                "GIL): threads need no worker start-up and share the caches")
+    return ""
+
+
 def cost_order(points: list[dict], todo: list[int]) -> list[int]:
     """``todo`` with the longest points first (bisections, then integrations, then linear
     points), so that the last point to finish is a short one; stable within a class."""
@@ -347,6 +363,7 @@ def run_study(study: Study, *, out: str | Path | None = None, jobs: int = 2, bac
     console.print(plan(study, jobs), highlight=False)
     here = in_process(study, backend, jobs, len(points))
     if backend == "auto":
+        here = here or threads_pay(study, jobs)
         backend = ("threads" if jobs > 1 else "sequential") if here else "loky"
     if here:
         console.print(f"running in this process{f' ({jobs} threads)' if jobs > 1 else ''}: {here} "
@@ -459,27 +476,42 @@ def lender(backend: str, jobs: int):
     return lend
 
 
-def in_threads(calls: list, n_threads: int):
+def in_threads(calls: list, n_threads: int, gil: frozenset = frozenset()):
     """The results of ``calls`` (functions of no argument) in the order they finish, computed
-    by ``n_threads`` daemon threads of this process (the ``threads`` backend). A call that
-    raises re-raises here. Closing the generator (an interruption) stops the threads from
-    starting new calls; the calls already running end in the background and their results are
-    dropped (daemon threads: the process does not wait for them when it exits)."""
-    todo, done = queue.SimpleQueue(), queue.SimpleQueue()
-    for c in calls:
-        todo.put(c)
-    closed = threading.Event()
+    by ``n_threads`` daemon threads of this process (the ``threads`` backend), each taking the
+    next call in list order. The calls whose index is in ``gil`` (points whose work holds the
+    GIL, :func:`holds_gil`) run one at a time, beside the others: two of them at once would
+    only take turns; a thread that finds one running takes the next other call instead, or
+    waits. A call that raises re-raises here. Closing the generator (an interruption) stops the
+    threads from starting new calls; the calls already running end in the background and their
+    results are dropped (daemon threads: the process does not wait for them when it exits)."""
+    done: queue.SimpleQueue = queue.SimpleQueue()
+    todo = list(range(len(calls)))
+    state = {"gil_busy": False, "closed": False}
+    cond = threading.Condition()
+
+    def take():
+        with cond:
+            while not state["closed"] and todo:
+                k = next((k for k in todo if k not in gil or not state["gil_busy"]), None)
+                if k is not None:
+                    todo.remove(k)
+                    state["gil_busy"] |= k in gil
+                    return k
+                cond.wait()
+            return None
 
     def work():
-        while not closed.is_set():
+        while (k := take()) is not None:
             try:
-                c = todo.get_nowait()
-            except queue.Empty:
-                return
-            try:
-                done.put((True, c()))
+                done.put((True, calls[k]()))
             except BaseException as exc:  # noqa: BLE001 - handed to the consumer
                 done.put((False, exc))
+            finally:
+                if k in gil:
+                    with cond:
+                        state["gil_busy"] = False
+                        cond.notify_all()
     for _ in range(min(n_threads, len(calls))):
         threading.Thread(target=work, daemon=True, name="rodsweep-point").start()
     try:
@@ -494,7 +526,18 @@ def in_threads(calls: list, n_threads: int):
                 raise value
             yield value
     finally:
-        closed.set()
+        with cond:
+            state["closed"] = True
+            cond.notify_all()
+
+
+def holds_gil(study_name: str, point: dict) -> bool:
+    """Whether a point's work is mostly Python holding the GIL, not the nogil kernels: a
+    linear-stability point (the continuation and the dense eigenvalues driven from Python), a
+    base state, a cycles point (Newton-Krylov shooting). Measured with --backend threads -j 2:
+    the quick start's 4 linear points took 2.8-3.1 s against 2.7-2.8 s one at a time, while the
+    integrating sweeps ran 1.4-1.8x faster than -j 1 (docs/performance.md section 6.5)."""
+    return point.get("method") == "linear" or study_name in ("basestate", "cycles")
 
 
 def _sweep(writer, spec, study, todo, points, console, quiet, sig, lend, threads=0):
@@ -506,7 +549,8 @@ def _sweep(writer, spec, study, todo, points, console, quiet, sig, lend, threads
     with show_progress(console, spec.name, len(todo), quiet) as progress:
         calls = [partial(studies.run_one, i, spec.run_point, points[i], study.model, spec.warm_up,
                          os.getpid(), slot_dir) for i in todo]
-        results = (in_threads(calls, threads) if threads else
+        gil = frozenset(k for k, i in enumerate(todo) if holds_gil(spec.name, points[i]))
+        results = (in_threads(calls, threads, gil) if threads else
                    Parallel(return_as="generator_unordered", batch_size=1)(delayed(c.func)(*c.args)
                                                                             for c in calls))
         starts: dict[int, dict] = {}

@@ -124,6 +124,21 @@ def test_in_threads_runs_every_call_concurrently_and_closing_stops_new_ones():
     assert len(started) <= 3          # the two running when closed, at most one more before
     with pytest.raises(ZeroDivisionError):
         list(sweep.in_threads([lambda: 1, lambda: 1 / 0], 2))
+    # calls that hold the GIL run one at a time, beside the others
+    running[0] = most[0] = 0
+    gil_running, gil_most = [0], [0]
+
+    def gil_call(k):
+        with lock:
+            gil_running[0] += 1
+            gil_most[0] = max(gil_most[0], gil_running[0])
+        out = call(k)
+        with lock:
+            gil_running[0] -= 1
+        return out
+    calls = [lambda k=k: gil_call(k) if k < 3 else call(k) for k in range(6)]
+    assert sorted(sweep.in_threads(calls, 2, frozenset({0, 1, 2}))) == list(range(6))
+    assert gil_most[0] == 1 and most[0] == 2
 
 
 def test_bad_options_exit_2(tmp_path):

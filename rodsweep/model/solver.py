@@ -19,8 +19,8 @@ class Solver:
 
     n_elements: segments N (>= 2); dt: time step, s (> 0); rho_inf: spectral radius at infinite
     frequency of generalized-alpha, in [0, 1] (1: no numerical damping, 0: asymptotic
-    annihilation); newton_tol: increment tolerance (positions / L, angles in rad; the planar
-    chord iteration also stops when its estimated error is below 0.1 newton_tol);
+    annihilation); newton_tol: increment tolerance (positions / L, angles in rad; the chord
+    iteration of both kernels also stops when its estimated error is below 0.1 newton_tol);
     max_newton: iterations per step; max_halvings: a failed step is retried as up to
     2**max_halvings sub-steps before the run stops with a failure status.
     """
