@@ -173,6 +173,8 @@ class Study:
                 run_bytes = (t_max / save + 1) * sample
             cpu = n_bis * (runs * 2 * t_end / dt * step_s + static_s) + (n - n_bis) * linear_s
             gil = n_bis * static_s + (n - n_bis) * linear_s
+            if f.seed == "linear":    # a seeded row computes its scene's linear onset first
+                cpu, gil = cpu + n_bis * linear_s, gil + n_bis * linear_s
             if m.model != "planar":   # the out-of-plane onset of every linear row
                 oop = (n - n_bis) * limits.OOP_POINT_S * (N / 50) ** limits.OOP_EXPONENT
                 cpu, gil = cpu + oop, gil + oop

@@ -69,6 +69,12 @@ WORKER_START_S = 1.5
 #: the parent process under ``--backend auto`` (rodsweep.sweep.in_process): a worker's start-up
 #: (imports, loading the kernels) costs about this much, so workers would not pay for themselves
 IN_PROCESS_S = WORKER_START_S
+#: ``--backend auto`` runs a sweep in threads of its process (no worker start-up, one cache)
+#: when at most this share of its estimated work is Python holding the GIL (statics, linear
+#: stability: rodsweep.sweep.threads_pay); measured, threads against loky -j 2: 1.1-1.5x faster
+#: at estimated shares of 6-8 % (smoke-critical, fig5a-cantilever, fig6, fig6-high, smoke-3d),
+#: 0.85-0.95x at 30 % (fig5a, fig5a-n100; docs/performance.md section 6.5)
+THREADS_GIL_SHARE = 0.2
 #: first-run numba compilation, seconds, of the parts a warm-up compiles (WarmUp.parts: statics,
 #: +dynamics, +3d, +orbits); measured on the idle 2-core machine: statics 2.3 s, dynamics 6.2 s,
 #: 3D 15 s, orbits 2.6 s (docs/performance.md section 6.1)

@@ -308,14 +308,14 @@ def in_process(study: Study, backend: str, jobs: int, n_todo: int) -> str:
 def threads_pay(study: Study, jobs: int) -> str:
     """Why ``auto`` runs a sweep in ``jobs`` threads of this process rather than on loky workers
     ("" when it does not): the points' work is mostly in the integration kernels, which release
-    the GIL. From the cost model: in threads the Python part of the work (``Work.gil_s``: statics,
-    linear stability) runs one point at a time (:func:`in_threads`), so threads win while it is
-    at most the kernels' share per core plus a worker's start-up, gil_s <= cpu_s / jobs +
-    ``limits.WORKER_START_S``. Unknown costs (a plug-in study, cycles): workers."""
+    the GIL, so threads save the workers' start-up and share one cache. From the cost model: the
+    Python part of the work (``Work.gil_s``: statics, linear stability, which in threads run one
+    point at a time, :func:`in_threads`, and slow the others' Python between kernel calls) is at
+    most ``limits.THREADS_GIL_SHARE`` of it. Unknown costs (a plug-in study, cycles): workers."""
     w = study.work()
     if jobs < 2 or w.cpu_s is None or w.gil_s is None:
         return ""
-    if w.gil_s <= w.cpu_s / jobs + limits.WORKER_START_S:
+    if w.gil_s <= limits.THREADS_GIL_SHARE * w.cpu_s:
         return (f"estimated work {w.cpu_s:.0f} s, of which {w.gil_s:.0f} s in Python (holding the "
                 "GIL): threads need no worker start-up and share the caches")
     return ""

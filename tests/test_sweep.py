@@ -281,6 +281,13 @@ def test_auto_backend_runs_small_sweeps_in_process_and_loky_forces_workers(tmp_p
     assert sweep.in_process(study, "auto", 2, 2).startswith("estimated work")
     assert sweep.in_process(study, "loky", 2, 2) == ""
     assert sweep.in_process(study, "auto", 2, 1) == "one point to run"
+    # beyond that: threads when the Python part of the estimate is small, else workers
+    lin = parse_study("study: critical\nsweep: {bc: FF, slack: {start: 0.1, stop: 0.5, num: 9}, "
+                      "drag: morrison, method: linear}\n", "lin.yaml")
+    bis = parse_study("study: critical\nsweep: {bc: cantilever, drag: [none, stokes], "
+                      "method: bisection}\n", "bis.yaml")
+    assert sweep.threads_pay(lin, 2) == "" and sweep.threads_pay(bis, 2).startswith("estimated")
+    assert sweep.threads_pay(bis, 1) == ""
     tables = {}
     for backend in ("auto", "loky"):
         out = tmp_path / f"{backend}.h5"
