@@ -47,7 +47,7 @@ from pathlib import Path
 
 import rodsweep
 from joblib import Parallel, delayed, parallel_config
-from joblib.externals.loky import get_reusable_executor
+from joblib.externals.loky import get_reusable_executor, reusable_executor
 from rich.console import Console
 from rich.text import Text
 
@@ -313,12 +313,26 @@ def threads_pay(study: Study, jobs: int) -> str:
     point at a time, :func:`in_threads`, and slow the others' Python between kernel calls) is at
     most ``limits.THREADS_GIL_SHARE`` of it. Unknown costs (a plug-in study, cycles): workers."""
     w = study.work()
-    if jobs < 2 or w.cpu_s is None or w.gil_s is None:
+    if jobs < 2 or w.cpu_s is None or w.gil_s is None or pool_running(jobs):
         return ""
     if w.gil_s <= limits.THREADS_GIL_SHARE * w.cpu_s:
         return (f"estimated work {w.cpu_s:.0f} s, of which {w.gil_s:.0f} s in Python (holding the "
                 "GIL): threads need no worker start-up and share the caches")
     return ""
+
+
+def pool_running(jobs: int) -> bool:
+    """Whether this process already has loky's reusable pool of ``jobs`` live workers (a
+    script that runs several studies, e.g. scripts/reproduce_paper.sh): their start-up is paid
+    and their caches are warm, so threads would save nothing (measured there: fig6 13 s on the
+    pool, 14 s in threads)."""
+    ex = getattr(reusable_executor, "_executor", None)   # loky's private state, guarded
+    flags = getattr(ex, "_flags", None)
+    try:
+        return (ex is not None and not flags.broken and not flags.shutdown
+                and getattr(ex, "_max_workers", 0) == jobs and len(ex._processes or {}) == jobs)
+    except AttributeError:   # another loky version: assume no pool
+        return False
 
 
 def cost_order(points: list[dict], todo: list[int]) -> list[int]:
