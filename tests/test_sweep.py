@@ -286,8 +286,12 @@ def test_auto_backend_runs_small_sweeps_in_process_and_loky_forces_workers(tmp_p
                       "drag: morrison, method: linear}\n", "lin.yaml")
     bis = parse_study("study: critical\nsweep: {bc: cantilever, drag: [none, stokes], "
                       "method: bisection}\n", "bis.yaml")
-    assert sweep.threads_pay(lin, 2) == "" and sweep.threads_pay(bis, 2).startswith("estimated")
-    assert sweep.threads_pay(bis, 1) == ""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(sweep, "pool_running", lambda jobs: False)
+        assert sweep.threads_pay(lin, 2) == "" and sweep.threads_pay(bis, 2).startswith("estimated")
+        assert sweep.threads_pay(bis, 1) == ""
+        mp.setattr(sweep, "pool_running", lambda jobs: True)   # a live pool of the same size
+        assert sweep.threads_pay(bis, 2) == ""
     tables = {}
     for backend in ("auto", "loky"):
         out = tmp_path / f"{backend}.h5"
