@@ -159,7 +159,11 @@ def compile_ab(rev: str = "94c7d7c") -> dict:
         for name, path in (("old", old), ("new", new)):
             env = dict(os.environ, NUMBA_CACHE_DIR=str(TMP / f"ab-{name}-{k}"))
             p = subprocess.run([sys.executable, "-c", OLD_KERNEL_CODE, str(path)], env=env,
-                               capture_output=True, text=True, check=True)
+                               capture_output=True, text=True)
+            if p.returncode:   # the rest of the tree no longer runs on the old kernel
+                last = (p.stderr.strip().splitlines() or ["?"])[-1]
+                print(f"cold compile A/B against {rev}: skipped ({last[:160]})", flush=True)
+                return {"rev": rev, "skipped": last}
             out[name].append(json.loads(p.stdout.strip().splitlines()[-1]))
     o = statistics.median(r["compile_s"] for r in out["old"])
     n = statistics.median(r["compile_s"] for r in out["new"])
@@ -201,6 +205,8 @@ def new_studies(repeat: int, cache: Path) -> dict:
     out["smoke-3d_first_run"] = cli_run(CFG / "smoke-3d.yaml", 2, cold, backend="auto")
     print(f"smoke-3d first run (cold cache): {out['smoke-3d_first_run']['wall_s']:.1f} s, compile "
           f"{out['smoke-3d_first_run'].get('warm_up_compile_s', math.nan):.1f} s", flush=True)
+    for name in ("smoke-3d", "cycles-smoke"):   # the 3D and orbit kernels into this cache first
+        cli_run(CFG / f"{name}.yaml", 1, cache, backend="sequential")
     out.update(scaling([CFG / "smoke-3d.yaml", CFG / "cycles-smoke.yaml"], repeat, cache,
                        dask=False))
     return out
