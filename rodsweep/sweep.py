@@ -410,7 +410,7 @@ def run_study(study: Study, *, out: str | Path | None = None, jobs: int = 2, bac
                 with sig.deferred():
                     writer.set_attrs(warm_up_s=time.perf_counter() - tw, backend_used=(
                                          "in-process" if backend == "sequential" or jobs == 1
-                                         else backend),   # threads: in-process, jobs threads
+                                         else backend),   # "threads": jobs threads, in-process
                                      **(info.attrs() if hasattr(info, "attrs") else {}))
                 warm_workers(partial(studies.call_warm_up, warm_up, points, study.model.model))
                 _sweep(writer, spec, study, cost_order(points, todo), points, console, quiet, sig,
@@ -548,9 +548,10 @@ def in_threads(calls: list, n_threads: int, gil: frozenset = frozenset()):
 def holds_gil(study_name: str, point: dict) -> bool:
     """Whether a point's work is mostly Python holding the GIL, not the nogil kernels: a
     linear-stability point (the continuation and the dense eigenvalues driven from Python), a
-    base state, a cycles point (Newton-Krylov shooting). Measured with --backend threads -j 2:
-    the quick start's 4 linear points took 2.8-3.1 s against 2.7-2.8 s one at a time, while the
-    integrating sweeps ran 1.4-1.8x faster than -j 1 (docs/performance.md section 6.5)."""
+    base state, a cycles point (Newton-Krylov shooting). Measured with --backend threads -j 2
+    before this rule: the quick start's 4 linear points took 2.8-3.1 s against 2.7-2.8 s one at
+    a time, and Fig. 5a (20 linear rows) 14.4-15.5 s against 12.7 s on loky; with it 2.8 s and
+    12.6 s (docs/performance.md section 6.5)."""
     return point.get("method") == "linear" or study_name in ("basestate", "cycles")
 
 
