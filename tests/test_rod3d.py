@@ -848,8 +848,8 @@ def test_greenhill_twisted_clamped_rod():
 def test_torsional_modes_damped_at_flapping_step():
     """The first torsional mode (617 rad/s, omega dt = 6.2 at dt = 0.01) started at 0.1 rad with
     the rod at rest: generalized-alpha damps it without trouble. Measured over 1 s: rho_inf =
-    0.8: twist 0.096 -> 1.1e-3 rad (4.3 Newton iterations per step, measured before the chord iteration); rho_inf = 0.5: -> 5e-15 rad
-    (2.3 per step); rho_inf = 1 keeps it (0.089 rad)."""
+    0.8: twist 0.096 -> 1.1e-3 rad (4.3 Newton iterations per step, measured before the chord
+    iteration); rho_inf = 0.5: -> 5e-15 rad (2.3 per step); rho_inf = 1 keeps it (0.089 rad)."""
     sc = paper_scene("cantilever")
     N = 20
     s = (np.arange(N) + 0.5) * ROD.L / N
