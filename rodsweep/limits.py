@@ -46,9 +46,10 @@ NEWTON_NEAR_CAP = 0.75
 #: seconds per time step per segment of rod2d.run on one core: 102 us per step at N = 50 and
 #: 186 us at N = 100 (scripts/bench_core.py, docs/perf/bench_core.md: exponent 0.97 in N)
 STEP_S_PER_SEGMENT = 2.0e-6
-#: seconds per time step per segment of rod3d.run (measured 199 us per step at N = 20 and 508 us
-#: at N = 50, FF slack 0.3 [M]: 3.6-5.9x the planar step)
-STEP3D_S_PER_SEGMENT = 1.0e-5
+#: seconds per time step per segment of rod3d.run (measured with the chord iteration: 140 us per
+#: step at N = 20 and 341 us at N = 50, FF slack 0.3 [M], F = 20 N/m, 40 s; Newton took 199 and
+#: 508 us)
+STEP3D_S_PER_SEGMENT = 7.0e-6
 #: seconds of the out-of-plane onset along the static branch (model auto / 3d, a linear critical
 #: row) at N = 50, and its exponent in N (measured 0.48 s at N = 30, 1.35 s at N = 50)
 OOP_POINT_S, OOP_EXPONENT = 1.35, 2.0
