@@ -171,7 +171,8 @@ class Study:
                 per_bis, worst_bis = runs * 2 * t_end / dt, runs * t_max / dt
                 per, worst, run_steps, key = n_bis * per_bis / n, worst_bis, t_max / dt, "t_max"
                 run_bytes = (t_max / save + 1) * sample
-            cpu = n_bis * (runs * 2 * t_end / dt * step_s + static_s) + (n - n_bis) * linear_s
+            bis_step_s = limits.BISECTION_STEP_FACTOR * step_s
+            cpu = n_bis * (runs * 2 * t_end / dt * bis_step_s + static_s) + (n - n_bis) * linear_s
             gil = n_bis * static_s + (n - n_bis) * linear_s
             if f.seed == "linear":    # a seeded row computes its scene's linear onset first
                 cpu, gil = cpu + n_bis * linear_s, gil + n_bis * linear_s

@@ -46,6 +46,13 @@ NEWTON_NEAR_CAP = 0.75
 #: seconds per time step per segment of rod2d.run on one core: 102 us per step at N = 50 and
 #: 186 us at N = 100 (scripts/bench_core.py, docs/perf/bench_core.md: exponent 0.97 in N)
 STEP_S_PER_SEGMENT = 2.0e-6
+#: a bisection run's time step costs this fraction of the flapping step above: most runs stay
+#: near rest, where the chord iteration keeps its factors from step to step (measured from the
+#: t_simulated, n_runs and wall_s columns of the paper's runs at N = 50: 45 us per step over
+#: fig5a's 20 seeded rows, 19 us over fig5a-cantilever's 3 rows, against 102 us for a flapping
+#: step; the estimate of smoke-critical's work went from 3.3x to 1.5x the measured, Fig. 5a's
+#: from 3.9x to 2.5x)
+BISECTION_STEP_FACTOR = 0.4
 #: seconds per time step per segment of rod3d.run (measured with the chord iteration: 140 us per
 #: step at N = 20 and 341 us at N = 50, FF slack 0.3 [M], F = 20 N/m, 40 s; Newton took 199 and
 #: 508 us)
@@ -73,9 +80,9 @@ IN_PROCESS_S = WORKER_START_S
 #: ``--backend auto`` runs a sweep in threads of its process (no worker start-up, one cache)
 #: when at most this share of its estimated work is Python holding the GIL (statics, linear
 #: stability: rodsweep.sweep.threads_pay); measured, threads against loky -j 2: 1.1-1.5x faster
-#: at estimated shares of 6-8 % (smoke-critical, fig5a-cantilever, fig6, fig6-high, smoke-3d),
-#: 0.85-0.95x at 30 % (fig5a, fig5a-n100; docs/performance.md section 6.5)
-THREADS_GIL_SHARE = 0.2
+#: at estimated shares of 2-17 % (smoke-3d, fig6-high, fig6, smoke-critical, fig5a-cantilever),
+#: 0.85-1.0x at 48-50 % (fig5a-n100, fig5a; docs/performance.md section 6.5)
+THREADS_GIL_SHARE = 1.0 / 3.0
 #: first-run numba compilation, seconds, of the parts a warm-up compiles (WarmUp.parts: statics,
 #: +dynamics, +3d, +orbits); measured on the idle 2-core machine: statics 2.3 s, dynamics 6.2 s,
 #: 3D 15 s, orbits 2.6 s (docs/performance.md section 6.1)
