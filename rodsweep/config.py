@@ -179,6 +179,15 @@ class Study:
             if m.model != "planar":   # the out-of-plane onset of every linear row
                 oop = (n - n_bis) * limits.OOP_POINT_S * (N / 50) ** limits.OOP_EXPONENT
                 cpu, gil = cpu + oop, gil + oop
+        elif name == "cycles":
+            c = m.continuation
+            # a branch point (shooting, then the Floquet multipliers) at N = 50, dt = 0.01, scaled
+            # with the steps of a period; max_points of the 2 x max_points a branch may reach (the
+            # smoke configs reach 0.6 max_points); the settle run; the linear onset of the start
+            branch_s = limits.CYCLE_POINT_S * (N / 50) * (0.01 / dt)
+            onset_s = linear_s if c.F_start is None else 0.0
+            cpu = n * (c.max_points * branch_s + c.t_settle / dt * step_s + onset_s)
+            gil = n * onset_s
         elif name == "basestate":
             cpu = gil = n * limits.BASESTATE_POINT_S * (N / 200) ** limits.BASESTATE_EXPONENT
             stored = n * 8 * 8 * (N + 1)

@@ -53,6 +53,10 @@ STEP_S_PER_SEGMENT = 2.0e-6
 #: step; the estimate of smoke-critical's work went from 3.3x to 1.5x the measured, Fig. 5a's
 #: from 3.9x to 2.5x)
 BISECTION_STEP_FACTOR = 0.4
+#: seconds of one point of a periodic-orbit branch (cycles study: Newton-Krylov shooting and
+#: the Floquet multipliers) at N = 50, dt = 0.01 (scripts/bench_cycles.py, docs/perf/
+#: bench_cycles.json: 2.11 s per point over a 41-point branch of FF slack 0.3 [M])
+CYCLE_POINT_S = 2.1
 #: seconds per time step per segment of rod3d.run (measured with the chord iteration: 140 us per
 #: step at N = 20 and 341 us at N = 50, FF slack 0.3 [M], F = 20 N/m, 40 s; Newton took 199 and
 #: 508 us)

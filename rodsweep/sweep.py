@@ -311,7 +311,7 @@ def threads_pay(study: Study, jobs: int) -> str:
     the GIL, so threads save the workers' start-up and share one cache. From the cost model: the
     Python part of the work (``Work.gil_s``: statics, linear stability, which in threads run one
     point at a time, :func:`in_threads`, and slow the others' Python between kernel calls) is at
-    most ``limits.THREADS_GIL_SHARE`` of it. Unknown costs (a plug-in study, cycles): workers."""
+    most ``limits.THREADS_GIL_SHARE`` of it. Unknown costs (a plug-in study): workers."""
     w = study.work()
     if jobs < 2 or w.cpu_s is None or w.gil_s is None or pool_running(jobs):
         return ""
@@ -547,12 +547,13 @@ def in_threads(calls: list, n_threads: int, gil: frozenset = frozenset()):
 
 def holds_gil(study_name: str, point: dict) -> bool:
     """Whether a point's work is mostly Python holding the GIL, not the nogil kernels: a
-    linear-stability point (the continuation and the dense eigenvalues driven from Python), a
-    base state, a cycles point (Newton-Krylov shooting). Measured with --backend threads -j 2
-    before this rule: the quick start's 4 linear points took 2.8-3.1 s against 2.7-2.8 s one at
-    a time, and Fig. 5a (20 linear rows) 14.4-15.5 s against 12.7 s on loky; with it 2.8 s and
-    12.6 s (docs/performance.md section 6.5)."""
-    return point.get("method") == "linear" or study_name in ("basestate", "cycles")
+    linear-stability point (the continuation and the dense eigenvalues driven from Python) or a
+    base state. Measured with --backend threads -j 2 without this rule: the quick start's 4
+    linear points took 2.8-3.1 s against 2.7-2.8 s one at a time, Fig. 5a (20 linear rows)
+    14.4-15.5 s against 12.7 s on loky, Fig. 1's 12 base states 2.5 s as one at a time; with it
+    2.8 s and 12.6 s (docs/performance.md section 6.5). A cycles point is not: two of them ran
+    in 2.7 s in threads, 3.8 s one at a time (shooting spends its time in the tangent kernels)."""
+    return point.get("method") == "linear" or study_name == "basestate"
 
 
 def _sweep(writer, spec, study, todo, points, console, quiet, sig, lend, threads=0):

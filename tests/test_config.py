@@ -235,5 +235,8 @@ def test_work_estimate_counts_steps_and_points():
     assert work.line(2).startswith("3 points, 1e+03 time steps per point")
     freq = parse_study("study: frequency\nsolver: {t_end: 40, t_max: 400}\n").work()
     assert freq.steps_per_point == 4000 and freq.steps_worst == 40000
+    cyc = parse_study("study: cycles\ncontinuation: {max_points: 10}\n").work()
+    big = parse_study("study: cycles\ncontinuation: {max_points: 20}\n").work()
+    assert 0 < cyc.gil_s < cyc.cpu_s < big.cpu_s             # mostly the orbit kernels
     lin = parse_study("study: critical\nsweep: {slack: [0.1, 0.2]}\n").work()
     assert lin.steps_per_point == 0 and lin.cpu_s > 0       # eigenvalues, no time steps
