@@ -133,7 +133,7 @@ def _root(version: Annotated[bool, typer.Option("--version", callback=_version, 
     """
 
 
-def _dry_run(study, jobs: int) -> None:
+def _dry_run(study, jobs: int, backend: str) -> None:
     """The points (one line each, "-" where an axis collapsed) and the plan, on stdout."""
     axes = list(study.spec.point_axes)
     cells = [["#", *axes]] + [[str(i), *("-" if p[a] is None else str(p[a]) for a in axes)]
@@ -141,7 +141,7 @@ def _dry_run(study, jobs: int) -> None:
     widths = [max(len(r[k]) for r in cells) for k in range(len(cells[0]))]
     for r in cells:
         typer.echo("  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip())
-    typer.echo(sweep.plan(study, jobs))
+    typer.echo(sweep.plan(study, jobs, backend))
 
 
 def _run(expected: str | None, config: Path, out, jobs, backend, scheduler, resume, quiet,
@@ -156,7 +156,7 @@ def _run(expected: str | None, config: Path, out, jobs, backend, scheduler, resu
     try:
         workers = sweep.check_options(backend.value, jobs, scheduler)
         if dry_run:
-            _dry_run(study, workers)
+            _dry_run(study, workers, backend.value)
             return
         summary = sweep.run_study(study, out=out, jobs=jobs, backend=backend.value,
                                   scheduler=scheduler, resume=resume, quiet=quiet, argv=sys.argv,

@@ -451,18 +451,20 @@ class Work:
     def steps_total(self) -> float:
         return self.n_points * self.steps_per_point
 
-    def wall_s(self, workers: int) -> float | None:
-        """Typical wall time on ``workers`` parallel workers (points are whole tasks)."""
+    def wall_s(self, workers: int, threads: bool = False) -> float | None:
+        """Typical wall time on ``workers`` parallel workers (points are whole tasks), plus
+        their start-up unless they are ``threads`` of the sweep's process."""
         if self.cpu_s is None:
             return None
-        start = limits.WORKER_START_S if workers > 1 else 0.0
+        start = limits.WORKER_START_S if workers > 1 and not threads else 0.0
         return start + self.cpu_s / max(1, min(workers, self.n_points))
 
-    def line(self, workers: int) -> str:
-        wall = self.wall_s(workers)
+    def line(self, workers: int, threads: bool = False) -> str:
+        wall = self.wall_s(workers, threads)
         steps = (f", {self.steps_per_point:.3g} time steps per point (up to {self.steps_worst:.3g})"
                  if self.steps_worst else "")
-        when = "unknown" if wall is None else f"about {_duration(wall)} on {min(workers, self.n_points)} worker(s)"
+        unit = "thread(s)" if threads else "worker(s)"
+        when = "unknown" if wall is None else f"about {_duration(wall)} on {min(workers, self.n_points)} {unit}"
         return f"{self.n_points} point{'s' * (self.n_points != 1)}{steps}; estimate {when}"
 
 

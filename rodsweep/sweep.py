@@ -343,9 +343,22 @@ def cost_order(points: list[dict], todo: list[int]) -> list[int]:
 
 
 # --------------------------------------------------------------------------- the sweep
-def plan(study: Study, jobs: int) -> str:
-    """One line: points and the estimated work (limits' cost model)."""
-    return f"{study.name}: {study.work().line(jobs)}"
+def choose_backend(study: Study, backend: str, jobs: int, n_todo: int) -> tuple[str, str]:
+    """(the backend to use, why it runs in this process or ""): ``auto`` becomes threads (or
+    sequential for one job) when :func:`in_process` or :func:`threads_pay` gives a reason, else
+    loky; any other backend stays (with :func:`in_process`'s reason, "" unless ``auto``)."""
+    here = in_process(study, backend, jobs, n_todo)
+    if backend == "auto":
+        here = here or threads_pay(study, jobs)
+        backend = ("threads" if jobs > 1 else "sequential") if here else "loky"
+    return backend, here
+
+
+def plan(study: Study, jobs: int, backend: str = "auto") -> str:
+    """One line: points and the estimated work (limits' cost model) on the backend ``auto``
+    (or ``backend``) picks: threads of this process start nothing."""
+    chosen, _ = choose_backend(study, backend, jobs, len(study.points()))
+    return f"{study.name}: {study.work().line(jobs, threads=chosen in ('threads', 'sequential'))}"
 
 
 def run_study(study: Study, *, out: str | Path | None = None, jobs: int = 2, backend: str = "loky",
@@ -374,11 +387,8 @@ def run_study(study: Study, *, out: str | Path | None = None, jobs: int = 2, bac
     warm_up = studies.resolve(spec.warm_up)
     sig = _Signals(ignore_after=shutdown)   # the CLI's process exits next: no late tracebacks
     writer, todo, reason = None, [], None
-    console.print(plan(study, jobs), highlight=False)
-    here = in_process(study, backend, jobs, len(points))
-    if backend == "auto":
-        here = here or threads_pay(study, jobs)
-        backend = ("threads" if jobs > 1 else "sequential") if here else "loky"
+    console.print(plan(study, jobs, backend), highlight=False)
+    backend, here = choose_backend(study, backend, jobs, len(points))
     if here:
         console.print(f"running in this process{f' ({jobs} threads)' if jobs > 1 else ''}: {here} "
                       "(--backend loky forces workers)", highlight=False)

@@ -215,6 +215,16 @@ def test_dry_run_prints_points_and_estimate_and_writes_nothing(tmp_path):
     assert lines[0].split() == ["#", "bc", "direction", "slack", "drag", "F"] and len(lines) == 8
     assert "6 points, 1e+03 time steps per point" in lines[-1] and "estimate about" in lines[-1]
     assert not (tmp_path / "d.h5").exists()
+    # the estimate is for the backend the run would use: threads start nothing, workers do
+    # (limits.WORKER_START_S)
+    from rodsweep import limits
+    study = parse_study(cfg.read_text(), str(cfg))
+    w = study.work()
+    assert w.wall_s(2, threads=True) == pytest.approx(w.cpu_s / 2)
+    assert w.wall_s(2) == pytest.approx(w.cpu_s / 2 + limits.WORKER_START_S)
+    assert sweep.choose_backend(study, "auto", 2, 6)[0] == "threads" and "on 2 thread(s)" in lines[-1]
+    loky = runner.invoke(app, ["simulate", str(cfg), "--dry-run", "--backend", "loky"])
+    assert "on 2 worker(s)" in loky.stdout.strip().splitlines()[-1]
 
 
 def test_plain_progress_lines_when_stderr_is_not_a_terminal(tmp_path, monkeypatch):
