@@ -127,6 +127,9 @@ def test_trivial_multiplier_is_one_with_smooth_drag():
     orb = O.shoot(sc, st, T, solver=solver)
     assert orb.ok
     assert abs(orb.trivial - 1) < 1e-6
+    first = orb.multipliers.copy()     # ARPACK starts from a fixed vector: the same again
+    O.floquet(O.make_map(sc, solver, orb.n_steps), orb, k=len(first))
+    assert np.array_equal(orb.multipliers, first)
 
 
 def test_trivial_multiplier_error_shrinks_with_dt_under_morrison_drag():

@@ -126,6 +126,8 @@ def test_unstable_planar_cycle_grows_out_of_plane_at_the_floquet_rate():
     sc, solver, final, T = _planar_cycle("FF", 0.3, 20.0, "morrison", N)
     fl = oop_floquet(sc, final, T, solver=solver, settle_periods=2)
     assert not fl.stable and fl.multiplier_max > 10 and fl.planar_drift < 1e-12
+    again = oop_floquet(sc, final, T, solver=solver, settle_periods=2)   # ARPACK's fixed start
+    assert np.array_equal(again.multipliers, fl.multipliers)
     st = embed_state(final)
     nodes, _ = R3._idx(N)
     st.v[nodes[1:-1] + 2] = 1e-9 * np.sin(np.pi * np.arange(1, N) / N)

@@ -377,7 +377,9 @@ def floquet(omap: OrbitMap, orb: Orbit, *, k: int = 12, ev: MapEval | None = Non
     nz = 4 * omap.m
     A = spla.LinearOperator((nz, nz), matvec=lambda x: jvp(omap, ev, x), dtype=float)
     k = min(k, nz - 2)
-    mu, vec = spla.eigs(A, k=k, which="LM", tol=1e-9, ncv=min(nz, max(2 * k + 1, 20)))
+    # a fixed start vector (ARPACK's own is random): the same multipliers in every run
+    mu, vec = spla.eigs(A, k=k, which="LM", tol=1e-9, ncv=min(nz, max(2 * k + 1, 20)),
+                        v0=np.random.default_rng(0).standard_normal(nz))
     order = np.argsort(-np.abs(mu))
     mu, vec = mu[order], vec[:, order]
     f = flow_direction(omap, ev) * _scales(omap, orb.T)

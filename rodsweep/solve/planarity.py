@@ -287,7 +287,11 @@ def oop_floquet(scene: Scene, state: State, period: float, *, solver: Solver,
 
     op = spla.LinearOperator((2 * m, 2 * m), matvec=apply_deflated, dtype=float)
     k = min(n_mult, 2 * m - 2)
-    vals = spla.eigs(op, k=k, which="LM", tol=1e-6, maxiter=200, return_eigenvectors=False)
+    # a fixed start vector: ARPACK's own is random, and since the map is a finite difference
+    # (linear only to ~1e-4) the multipliers then differed from run to run by up to 1e-4
+    v0 = np.random.default_rng(0).standard_normal(2 * m)
+    vals = spla.eigs(op, k=k, which="LM", tol=1e-6, maxiter=200, return_eigenvectors=False,
+                     v0=v0 if w is None else v0 - w * (w @ v0))
     vals = vals[np.argsort(-np.abs(vals))]
     mmax = float(np.abs(vals[0]))
     return OopFloquet(vals, mmax, bool(mmax < 1.0 - tol), float(period), products, drift)
