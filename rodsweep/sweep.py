@@ -387,8 +387,8 @@ def run_study(study: Study, *, out: str | Path | None = None, jobs: int = 2, bac
     warm_up = studies.resolve(spec.warm_up)
     sig = _Signals(ignore_after=shutdown)   # the CLI's process exits next: no late tracebacks
     writer, todo, reason = None, [], None
-    console.print(plan(study, jobs, backend), highlight=False)
     backend, here = choose_backend(study, backend, jobs, len(points))
+    console.print(plan(study, jobs, backend), highlight=False)   # a chosen backend stays as is
     if here:
         console.print(f"running in this process{f' ({jobs} threads)' if jobs > 1 else ''}: {here} "
                       "(--backend loky forces workers)", highlight=False)
