@@ -463,8 +463,9 @@ class Work:
         wall = self.wall_s(workers, threads)
         steps = (f", {self.steps_per_point:.3g} time steps per point (up to {self.steps_worst:.3g})"
                  if self.steps_worst else "")
-        unit = "thread(s)" if threads else "worker(s)"
-        when = "unknown" if wall is None else f"about {_duration(wall)} on {min(workers, self.n_points)} {unit}"
+        n = min(workers, self.n_points)
+        where = "on 1 core" if n <= 1 else f"on {n} {'threads' if threads else 'workers'}"
+        when = "unknown" if wall is None else f"about {_duration(wall)} {where}"
         return f"{self.n_points} point{'s' * (self.n_points != 1)}{steps}; estimate {when}"
 
 

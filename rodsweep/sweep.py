@@ -1,7 +1,9 @@
-"""Fan-out of a study's points with joblib; every point becomes a row, a status and a quality.
+"""Fan-out of a study's points; every point becomes a row, a status and a quality.
 
-One joblib task per point (``batch_size=1``), results streamed back as they finish
-(``return_as="generator_unordered"``) and written by the parent alone (:mod:`rodsweep.store`).
+On workers (loky, Dask) one joblib task per point (``batch_size=1``), results streamed back as
+they finish (``return_as="generator_unordered"``); in this process one point after another, or
+``--jobs`` threads (:func:`in_threads`); joblib is imported only for workers. Every result is
+written by the parent alone (:mod:`rodsweep.store`).
 The study's ``warm_up`` runs in the parent first (and on every Dask worker), so the numba cache
 is filled before the workers start. A point that raises becomes ``status="failed"`` with the
 message ``"Type: text"``. Results do not depend on ``jobs`` or the backend: each point is
@@ -37,6 +39,7 @@ import math
 import os
 import queue
 import signal
+import sys
 import threading
 import time
 import warnings
@@ -46,8 +49,6 @@ from functools import partial
 from pathlib import Path
 
 import rodsweep
-from joblib import Parallel, delayed, parallel_config
-from joblib.externals.loky import get_reusable_executor, reusable_executor
 from rich.console import Console
 from rich.text import Text
 
@@ -221,13 +222,14 @@ def connect_timeout() -> float:
 def _backend(backend: str, jobs: int, scheduler: str | None):
     """Connect the backend (before any file is touched) and yield ``warm_workers(warm_up)``, a
     function that warms every worker once the parent has filled numba's cache."""
-    if backend in ("sequential", "threads"):
-        with parallel_config(backend="sequential"):
-            yield lambda warm_up: None
+    if backend in ("sequential", "threads"):   # no joblib: its import costs about 0.05 s
+        yield lambda warm_up: None
     elif backend == "loky":
+        from joblib import parallel_config  # noqa: PLC0415 - only the loky and dask backends
         with parallel_config(backend="loky", n_jobs=jobs):
             yield lambda warm_up: None
     else:
+        from joblib import parallel_config  # noqa: PLC0415 - only the loky and dask backends
         from dask.distributed import Client, LocalCluster  # noqa: PLC0415 - optional dependency
         cluster = client = None
         try:
@@ -252,10 +254,14 @@ def _backend(backend: str, jobs: int, scheduler: str | None):
 
 def shutdown_workers() -> None:
     """Stop the reusable loky pool now (not at interpreter exit, where a signal would end in
-    "Exception ignored" messages)."""
+    "Exception ignored" messages). Without a pool, nothing: ``get_reusable_executor()`` would
+    create one (and start loky's resource-tracker process) only to stop it."""
+    reusable = sys.modules.get("joblib.externals.loky.reusable_executor")
+    if reusable is None or getattr(reusable, "_executor", True) is None:   # loky's private state
+        return
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        get_reusable_executor().shutdown(wait=True, kill_workers=True)
+        reusable.get_reusable_executor().shutdown(wait=True, kill_workers=True)
 
 
 def kernels_cold(parts: str = "statics+dynamics") -> bool:
@@ -326,7 +332,8 @@ def pool_running(jobs: int) -> bool:
     script that runs several studies, e.g. scripts/reproduce_paper.sh): their start-up is paid
     and their caches are warm, so threads would save nothing (measured there: fig6 13 s on the
     pool, 14 s in threads)."""
-    ex = getattr(reusable_executor, "_executor", None)   # loky's private state, guarded
+    reusable = sys.modules.get("joblib.externals.loky.reusable_executor")   # never imported: no pool
+    ex = getattr(reusable, "_executor", None)   # loky's private state, guarded
     flags = getattr(ex, "_flags", None)
     try:
         return (ex is not None and not flags.broken and not flags.shutdown
@@ -344,13 +351,14 @@ def cost_order(points: list[dict], todo: list[int]) -> list[int]:
 
 # --------------------------------------------------------------------------- the sweep
 def choose_backend(study: Study, backend: str, jobs: int, n_todo: int) -> tuple[str, str]:
-    """(the backend to use, why it runs in this process or ""): ``auto`` becomes threads (or
-    sequential for one job) when :func:`in_process` or :func:`threads_pay` gives a reason, else
-    loky; any other backend stays (with :func:`in_process`'s reason, "" unless ``auto``)."""
+    """(the backend to use, why it runs in this process or ""): ``auto`` with one job is
+    sequential; with more, threads when :func:`in_process` or :func:`threads_pay` gives a
+    reason, else loky; any other backend stays (with :func:`in_process`'s reason, "" unless
+    ``auto``)."""
     here = in_process(study, backend, jobs, n_todo)
     if backend == "auto":
         here = here or threads_pay(study, jobs)
-        backend = ("threads" if jobs > 1 else "sequential") if here else "loky"
+        backend = "sequential" if jobs < 2 else "threads" if here else "loky"
     return backend, here
 
 
@@ -424,7 +432,8 @@ def run_study(study: Study, *, out: str | Path | None = None, jobs: int = 2, bac
                                      **(info.attrs() if hasattr(info, "attrs") else {}))
                 warm_workers(partial(studies.call_warm_up, warm_up, points, study.model.model))
                 _sweep(writer, spec, study, cost_order(points, todo), points, console, quiet, sig,
-                       lend=lender(backend, jobs), threads=jobs if backend == "threads" else 0)
+                       lend=lender(backend, jobs), threads=jobs if backend == "threads" else 0,
+                       serial=backend == "sequential" or (backend == "loky" and jobs == 1))
         except KeyboardInterrupt:
             sig.stop_raising()
         except BaseException as exc:
@@ -566,7 +575,7 @@ def holds_gil(study_name: str, point: dict) -> bool:
     return point.get("method") == "linear" or study_name == "basestate"
 
 
-def _sweep(writer, spec, study, todo, points, console, quiet, sig, lend, threads=0):
+def _sweep(writer, spec, study, todo, points, console, quiet, sig, lend, threads=0, serial=False):
     flat = spec.name == "simulate" and len(points) == 1
     known = set(writer.columns) - {"run_id", *spec.point_axes, "status", "message", "wall_s"}
     left = len(todo)
@@ -576,9 +585,14 @@ def _sweep(writer, spec, study, todo, points, console, quiet, sig, lend, threads
         calls = [partial(studies.run_one, i, spec.run_point, points[i], study.model, spec.warm_up,
                          os.getpid(), slot_dir) for i in todo]
         gil = frozenset(k for k, i in enumerate(todo) if holds_gil(spec.name, points[i]))
-        results = (in_threads(calls, threads, gil) if threads else
-                   Parallel(return_as="generator_unordered", batch_size=1)(delayed(c.func)(*c.args)
-                                                                            for c in calls))
+        if threads:
+            results = in_threads(calls, threads, gil)
+        elif serial:   # one point after another in this process: joblib would only call them
+            results = (c() for c in calls)
+        else:
+            from joblib import Parallel, delayed  # noqa: PLC0415 - only the loky and dask backends
+            results = Parallel(return_as="generator_unordered", batch_size=1)(
+                delayed(c.func)(*c.args) for c in calls)
         starts: dict[int, dict] = {}
         try:
             for idx, row, arrays in results:

@@ -67,6 +67,25 @@ def test_quiet_prints_nothing_on_stderr(tmp_path):
     assert result.exit_code == 3 and result.stderr == ""
 
 
+@pytest.mark.parametrize("backend, jobs", [("sequential", 1), ("threads", 2), ("auto", 1)])
+def test_in_process_backends_start_no_loky_and_import_no_joblib(tmp_path, backend, jobs):
+    """A sweep in this process (sequential, threads) never needs joblib: a fresh interpreter
+    that runs one through the CLI entry point (with the CLI's shutdown of the loky pool) has not
+    imported joblib, and so created no loky pool and started no resource-tracker process."""
+    cfg = tmp_path / "ok.yaml"
+    cfg.write_text("study: toy\nsweep: {F: [1, 2, 3]}\n")
+    code = ("import sys\nfrom rodsweep.cli import main\n"
+            f"sys.argv = ['rodsweep', 'run', {str(cfg)!r}, '-o', {str(tmp_path / 'ok.h5')!r}, "
+            f"'-j', '{jobs}', '--backend', '{backend}', '-q']\n"
+            "try:\n    main()\nexcept SystemExit as exc:\n    assert exc.code == 0, exc.code\n"
+            "print(sorted(m for m in sys.modules if m.split('.')[0] == 'joblib'))\n")
+    env = {k: v for k, v in os.environ.items() if k != "RODSWEEP_KEEP_WORKERS"}
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                         timeout=120)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.strip().splitlines()[-1] == "[]"
+
+
 def test_all_done_gives_exit_0(tmp_path):
     cfg = tmp_path / "ok.yaml"
     cfg.write_text("study: toy\nsweep: {F: [1, 2]}\n")
@@ -222,9 +241,9 @@ def test_dry_run_prints_points_and_estimate_and_writes_nothing(tmp_path):
     w = study.work()
     assert w.wall_s(2, threads=True) == pytest.approx(w.cpu_s / 2)
     assert w.wall_s(2) == pytest.approx(w.cpu_s / 2 + limits.WORKER_START_S)
-    assert sweep.choose_backend(study, "auto", 2, 6)[0] == "threads" and "on 2 thread(s)" in lines[-1]
+    assert sweep.choose_backend(study, "auto", 2, 6)[0] == "threads" and "on 2 threads" in lines[-1]
     loky = runner.invoke(app, ["simulate", str(cfg), "--dry-run", "--backend", "loky"])
-    assert "on 2 worker(s)" in loky.stdout.strip().splitlines()[-1]
+    assert "on 2 workers" in loky.stdout.strip().splitlines()[-1]
 
 
 def test_plain_progress_lines_when_stderr_is_not_a_terminal(tmp_path, monkeypatch):
