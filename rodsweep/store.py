@@ -10,7 +10,9 @@ Layout (schema ``rodsweep-results/1``; one study configuration per file)::
     /provenance/config_resolved_json   vlen utf-8 scalar: Study.resolved() as JSON
                 attrs: config_sha256 (of config_yaml), source
     /<study>/             attrs: study, columns (JSON list, table order), n_points, n_done,
-                                 n_failed, started_utc, finished_utc, wall_s, warm_up_s, n_resumes
+                                 n_failed, started_utc, finished_utc, wall_s, warm_up_s, n_resumes;
+                                 written by the sweep: points_wall_s (the points alone, after
+                                 start-up and warm-up), backend_used, warm_up_*, worker_*
         run               int64 (n_points,) dimension scale 0..n-1
         <column>          (n_points,) f8 (NaN fill) | i8 (-1 fill) | vlen str ("" fill),
                           attrs units, long_name; dimension 0 attached to ``run``

@@ -431,9 +431,12 @@ def run_study(study: Study, *, out: str | Path | None = None, jobs: int = 2, bac
                                          else backend),   # "threads": jobs threads, in-process
                                      **(info.attrs() if hasattr(info, "attrs") else {}))
                 warm_workers(partial(studies.call_warm_up, warm_up, points, study.model.model))
+                tp = time.perf_counter()   # the points alone: what --jobs can share
                 _sweep(writer, spec, study, cost_order(points, todo), points, console, quiet, sig,
                        lend=lender(backend, jobs), threads=jobs if backend == "threads" else 0,
                        serial=backend == "sequential" or (backend == "loky" and jobs == 1))
+                with sig.deferred():
+                    writer.set_attrs(points_wall_s=time.perf_counter() - tp)
         except KeyboardInterrupt:
             sig.stop_raising()
         except BaseException as exc:

@@ -98,7 +98,7 @@ def cli_run(cfg: Path, jobs: int, cache_dir: Path, backend: str = "loky") -> dic
         g = f[[k for k in f if k != "provenance"][0]]
         attrs = {("sweep_wall_s" if k == "wall_s" else k): (v.item() if hasattr(v, "item") else v)
                  for k, v in g.attrs.items()
-                 if k.startswith(("warm_up", "worker", "backend")) or k == "wall_s"}
+                 if k.startswith(("warm_up", "worker", "backend", "points_wall")) or k == "wall_s"}
         attrs["point_wall_s"] = [float(x) for x in g["wall_s"][:]]
     out.unlink()
     return {"wall_s": wall, **attrs}
@@ -253,6 +253,8 @@ def scaling(cfgs, repeat: int, cache: Path, dask: bool = True) -> dict:
         med = {k: statistics.median(r["wall_s"] for r in runs[k])
                for k in ("j1", "j2", "j2auto", "j2threads", "dask2")}
         sweep = {k: statistics.median(r["sweep_wall_s"] for r in runs[k]) for k in ("j1", "j2", "dask2")}
+        points = {k: statistics.median(r.get("points_wall_s", math.nan) for r in runs[k])
+                  for k in ("j1", "j2", "j2auto", "j2threads")}
         work = statistics.median(sum(r["point_wall_s"]) for r in runs["j1"])
         longest = statistics.median(max(r["point_wall_s"]) for r in runs["j1"])
         fixed = med["j1"] - work     # what a second core cannot share: start-up, file, table
@@ -273,13 +275,21 @@ def scaling(cfgs, repeat: int, cache: Path, dask: bool = True) -> dict:
             "median_capacity": statistics.median(runs["capacity"]),
             "median_baseline_s": statistics.median(runs["baseline_s"]),
             "j1_wall_in_baselines": med["j1"] / statistics.median(runs["baseline_s"]),
-            "median_sweep_wall_s": sweep, "speedup_j2_over_j1_sweep_only": sweep["j1"] / sweep["j2"]}
+            "median_sweep_wall_s": sweep, "speedup_j2_over_j1_sweep_only": sweep["j1"] / sweep["j2"],
+            # the points alone (after start-up and warm-up, the file's points_wall_s): what
+            # --jobs can share; its bound on 2 cores is the work over max(work / 2, the longest
+            # point) without speculation, work / (work / 2) = 2 with it
+            "median_points_wall_s": points,
+            "speedup_points_only": {k: points["j1"] / points[k] for k in points}}
         print(f"{cfg.stem}: -j1 {med['j1']:.1f} s, -j2 {med['j2']:.1f} s "
               f"(speed-up {med['j1'] / med['j2']:.2f}, ideal {out[cfg.stem]['ideal_speedup_2_workers']:.2f}), "
               f"-j2 auto {med['j2auto']:.1f} s ({out[cfg.stem]['backend_used_auto']}), "
               f"-j2 threads {med['j2threads']:.1f} s (speed-up {med['j1'] / med['j2threads']:.2f}; "
               f"bound with the fixed {fixed:.1f} s: {out[cfg.stem]['bound_speedup_2_cores_with_fixed']:.2f}), "
               f"dask 2 workers {med['dask2']:.1f} s (efficiency {out[cfg.stem]['dask2_efficiency']:.2f}); "
+              f"the points alone: -j1 {points['j1']:.2f} s, -j2 auto {points['j2auto']:.2f} s "
+              f"({points['j1'] / points['j2auto']:.2f}x), threads {points['j1'] / points['j2threads']:.2f}x, "
+              f"loky {points['j1'] / points['j2']:.2f}x; "
               f"machine capacity {out[cfg.stem]['median_capacity']:.2f}",
               flush=True)
     return out
