@@ -11,6 +11,7 @@ imported only when a figure is drawn.
 
 from __future__ import annotations
 
+import atexit
 import csv
 import json
 import math
@@ -93,13 +94,42 @@ _STANDALONE = False
 
 
 def main() -> None:
-    """The ``rodsweep`` entry point: the typer app, and no signal tracebacks while it exits."""
+    """The ``rodsweep`` entry point: the typer app, no signal tracebacks while it exits, and
+    no teardown of the interpreter (:func:`_exit_now`). An exception that is not an exit (a
+    bug) propagates as usual, with its traceback."""
     global _STANDALONE
     _STANDALONE = True
     try:
         app(prog_name="rodsweep")
+        code = 0
+    except SystemExit as exc:
+        code = exc.code
     finally:
         _ignore_signals()
+    _exit_now(code)
+
+
+def _exit_now(code) -> None:
+    """End the process with ``code`` (SystemExit's rules: None is 0, an int itself, anything
+    else is printed on stderr and gives 1) after the atexit handlers and a flush of stdout and
+    stderr, but without the interpreter's teardown of its modules: once the kernels are loaded,
+    that teardown (numba's and LLVM's objects) takes 0.25-0.3 s, a fifth of a small sweep's
+    fixed cost (docs/performance.md section 6.1). Whatever a command writes is closed before it
+    returns (the results file by the store, figures by savefig and PIL)."""
+    if code is None:
+        code = 0
+    elif not isinstance(code, int):
+        print(code, file=sys.stderr)
+        code = 1
+    try:
+        atexit._run_exitfuncs()   # CPython's own exit-time handlers (h5py, loky, logging)
+    finally:
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):   # closed or broken pipe: nothing more to write
+                pass
+        os._exit(code)
 
 
 def _ignore_signals() -> None:

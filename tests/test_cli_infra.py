@@ -81,6 +81,23 @@ def test_export_csv_and_json(tmp_path):
     assert failed and all(d["value"] is None and d["F"] == 13.0 for d in failed)
 
 
+def test_entry_point_exit_codes_and_flushed_output(tmp_path):
+    """The real entry point ends the process itself (no interpreter teardown): its exit codes
+    are still the documented ones and stdout reaches a pipe whole."""
+    path = _toy_results(tmp_path)
+    table, _ = store.read_table(path)
+    cmd = [sys.executable, "-m", "rodsweep"]
+    out = subprocess.run([*cmd, "export", str(path)], capture_output=True, text=True)
+    assert out.returncode == 0 and len(list(csv.DictReader(io.StringIO(out.stdout)))) == len(table["run_id"])
+    bad = subprocess.run([*cmd, "critical", str(tmp_path / "missing.yaml")], capture_output=True,
+                         text=True)
+    assert bad.returncode == 2 and "missing.yaml" in bad.stderr and "Traceback" not in bad.stderr
+    cfg = tmp_path / "toy.yaml"   # F = 13 N/m fails: exit 3, the summary on stdout
+    run = subprocess.run([*cmd, "run", str(cfg), "-o", str(tmp_path / "again.h5"), "-j", "1", "-q"],
+                         capture_output=True, text=True)
+    assert run.returncode == 3 and "4/6 done, 2 failed" in run.stdout   # F = 13 on both ends
+
+
 def test_export_units_and_status(tmp_path):
     path = _toy_results(tmp_path)
     lines = runner.invoke(app, ["export", str(path), "--units"]).stdout.splitlines()

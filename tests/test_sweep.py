@@ -71,14 +71,16 @@ def test_quiet_prints_nothing_on_stderr(tmp_path):
 def test_in_process_backends_start_no_loky_and_import_no_joblib(tmp_path, backend, jobs):
     """A sweep in this process (sequential, threads) never needs joblib: a fresh interpreter
     that runs one through the CLI entry point (with the CLI's shutdown of the loky pool) has not
-    imported joblib, and so created no loky pool and started no resource-tracker process."""
+    imported joblib, and so created no loky pool and started no resource-tracker process. (The
+    entry point ends the process itself after the atexit handlers, which print the modules.)"""
     cfg = tmp_path / "ok.yaml"
     cfg.write_text("study: toy\nsweep: {F: [1, 2, 3]}\n")
-    code = ("import sys\nfrom rodsweep.cli import main\n"
+    code = ("import atexit, sys\nfrom rodsweep.cli import main\n"
+            "atexit.register(lambda: print(sorted(m for m in sys.modules "
+            "if m.split('.')[0] == 'joblib')))\n"
             f"sys.argv = ['rodsweep', 'run', {str(cfg)!r}, '-o', {str(tmp_path / 'ok.h5')!r}, "
             f"'-j', '{jobs}', '--backend', '{backend}', '-q']\n"
-            "try:\n    main()\nexcept SystemExit as exc:\n    assert exc.code == 0, exc.code\n"
-            "print(sorted(m for m in sys.modules if m.split('.')[0] == 'joblib'))\n")
+            "main()\n")
     env = {k: v for k, v in os.environ.items() if k != "RODSWEEP_KEEP_WORKERS"}
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
                          timeout=120)
