@@ -18,6 +18,7 @@ import math
 import os
 import signal
 import sys
+import threading
 from enum import Enum
 from pathlib import Path
 from typing import Annotated, Optional
@@ -111,18 +112,26 @@ def main() -> None:
 
 def _exit_now(code) -> None:
     """End the process with ``code`` (SystemExit's rules: None is 0, an int itself, anything
-    else is printed on stderr and gives 1) after the atexit handlers and a flush of stdout and
-    stderr, but without the interpreter's teardown of its modules: once the kernels are loaded,
-    that teardown (numba's and LLVM's objects) takes 0.25-0.3 s, a fifth of a small sweep's
-    fixed cost (docs/performance.md section 6.1). Whatever a command writes is closed before it
-    returns (the results file by the store, figures by savefig and PIL)."""
+    else is printed on stderr and gives 1) the way the interpreter's finalization begins (join
+    the non-daemon threads and run the threading exit hooks, which stop loky's executor
+    threads; then the atexit handlers, which join multiprocessing's children; then flush stdout
+    and stderr), but without its teardown of the modules: once the kernels are loaded, that
+    teardown (numba's and LLVM's objects) takes 0.25-0.3 s, a fifth of a small sweep's fixed
+    cost (docs/performance.md section 6.1). Whatever a command writes is closed before it
+    returns (the results file by the store, figures by savefig and PIL). Without CPython's
+    ``threading._shutdown`` / ``atexit._run_exitfuncs``: a normal exit."""
     if code is None:
         code = 0
     elif not isinstance(code, int):
         print(code, file=sys.stderr)
         code = 1
+    shutdown_threads = getattr(threading, "_shutdown", None)
+    run_atexit = getattr(atexit, "_run_exitfuncs", None)
+    if shutdown_threads is None or run_atexit is None:
+        sys.exit(code)
     try:
-        atexit._run_exitfuncs()   # CPython's own exit-time handlers (h5py, loky, logging)
+        shutdown_threads()   # CPython's finalization order: threads, then atexit
+        run_atexit()
     finally:
         for stream in (sys.stdout, sys.stderr):
             try:
