@@ -314,3 +314,75 @@ def test_refined_bisection_row_and_both_protocols():
                                                             row["F_cr_coarse"]) / 3)
     assert 0 < row["F_cr_err"] < 0.05 * row["F_cr"] and row["t_simulated"] > 0
     assert DAMPED_F * FS == pytest.approx(row["F_cr"], rel=0.05)
+
+
+# --- the dense linear algebra of the linear method against slower independent references ---------
+import numpy as np                                    # noqa: E402
+import scipy.linalg as sla                            # noqa: E402
+import scipy.sparse.linalg as spla                    # noqa: E402
+
+from rodsweep.model.state import jacobian             # noqa: E402
+from rodsweep.solve.branches import state_at_force    # noqa: E402
+from rodsweep.solve.statics import increment_error, newton_static  # noqa: E402
+
+
+def test_null_space_by_qr_is_the_svd_kernel_and_falls_back_when_rank_deficient():
+    rng = np.random.default_rng(3)
+    G = rng.standard_normal((30, 47))
+    Z = _stability.null_space(G)
+    Zs = sla.null_space(G)
+    assert Z.shape == Zs.shape == (47, 17)
+    np.testing.assert_allclose(Z.T @ Z, np.eye(17), atol=1e-12)
+    np.testing.assert_allclose(G @ Z, 0.0, atol=1e-12)
+    np.testing.assert_allclose(Z @ Z.T, Zs @ Zs.T, atol=1e-12)   # the same subspace
+    Gd = np.vstack([G, G[:1] + G[1:2]])          # a dependent row: rank 30 of 31 rows
+    Zd = _stability.null_space(Gd)
+    assert Zd.shape == (47, 17)
+    np.testing.assert_allclose(Gd @ Zd, 0.0, atol=1e-11)
+
+
+def _reference_spectrum(scene, u):
+    """The linearization's eigenvalues through other building blocks: sparse Jacobians made
+    dense, the SVD null space, and the generalized eigenproblem of the first-order pencil
+    (no inverse of the reduced mass matrix)."""
+    n = u.shape[0]
+    q, cons, dyn = _stability._index_sets(n, scene)
+    Kd, Cd, Md = (jacobian(scene, u, ck=k, cv=v, ca=a)[1].toarray()
+                  for k, v, a in ((1, 0, 0), (0, 1, 0), (0, 0, 1)))
+    Z = sla.null_space(Kd[np.ix_(cons, q)])
+    pos = {int(i): j for j, i in enumerate(q)}
+    Ze = Z[[pos[int(i)] for i in dyn]]
+    Kr, Cr, Mr = (Ze.T @ X[np.ix_(dyn, q)] @ Z for X in (Kd, Cd, Md))
+    m = Z.shape[1]
+    I, O = np.eye(m), np.zeros((m, m))
+    return sla.eigvals(np.block([[O, I], [-Kr, -Cr]]), np.block([[I, O], [O, Mr]]))
+
+
+@pytest.mark.parametrize("bc, slack, drag, F", [("FF", 0.3, "morrison", 10.0),
+                                                ("PF", 0.1, "stokes", 7.0),
+                                                ("cantilever", 0.0, "none", 3.0)])
+def test_spectrum_and_static_newton_against_references(bc, slack, drag, F):
+    """spectrum() (banded assembly made dense, QR null space, eigvals of M^-1 pencil) gives the
+    reference's eigenvalues to rounding; newton_static (banded LU) converges to the state that
+    Newton with scipy's sparse LU converges to."""
+    sc = paper_scene(bc, slack=slack, drag=drag, F=F)
+    u0 = base_state(sc, 20).u
+    u = state_at_force(sc, u0, F)
+    mu = _stability.spectrum(sc, u).mu
+    ref = _reference_spectrum(sc, u)
+    ref = ref[np.isfinite(ref)]
+    assert len(mu) == len(ref)
+    dist = np.abs(mu[:, None] - ref[None, :])
+    scale = np.maximum(np.abs(mu), 1.0)
+    assert np.max(dist.min(axis=1) / scale) < 1e-8
+    assert np.max(dist.min(axis=0) / np.maximum(np.abs(ref), 1.0)) < 1e-8
+    guess = u + 1e-3 * sc.rod.L * np.sin(np.arange(u.shape[0]))
+    ub, ok, _ = newton_static(sc, guess, tol=1e-12, F=F)
+    us = guess.copy()
+    for _ in range(25):
+        R, J = jacobian(sc, us, F=F)
+        du = spla.spsolve(J.tocsc(), -R)
+        us += du
+        if increment_error(du, sc.rod.L) < 1e-12:
+            break
+    assert ok and increment_error(ub - us, sc.rod.L) < 1e-10

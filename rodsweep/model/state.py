@@ -156,6 +156,26 @@ def jacobian(scene: Scene, u: np.ndarray, v=None, acc=None, *, ck=1.0, cv=0.0, c
     return R, sp.csr_matrix((vals[keep], (rows[keep], cols[keep])), shape=(n, n))
 
 
+def dense_jacobians(scene: Scene, u: np.ndarray, coefficients) -> list[np.ndarray]:
+    """Dense n x n Jacobians ``ck dR/du + cv dR/dv + ca dR/dacc`` at the state ``u`` at rest,
+    one per ``(ck, cv, ca)`` in ``coefficients``: :func:`static_band`'s banded assembly unpacked
+    into a dense array, with the kernel arrays built once (for dense eigenproblems, without the
+    sparse matrix of :func:`jacobian`)."""
+    n = u.shape[0]
+    p, c = kernel_arrays(scene, n_of(u))
+    rows = np.repeat(np.arange(n), K.BW)
+    cols = rows + np.tile(np.arange(K.BW) - K.KL, n)
+    keep = (cols >= 0) & (cols < n)
+    rows, cols = rows[keep], cols[keep]
+    out = []
+    for ck, cv, ca in coefficients:
+        _, B = static_band(u, p, c, ck=ck, cv=cv, ca=ca)
+        A = np.zeros((n, n))
+        A[rows, cols] = B.ravel()[keep]
+        out.append(A)
+    return out
+
+
 def energies(scene: Scene, u: np.ndarray, v: np.ndarray | None = None) -> tuple[float, float]:
     """(E_B, E_K) of a configuration and velocity, J (kernel rod2d.energies)."""
     p, c = kernel_arrays(scene, n_of(u))

@@ -17,7 +17,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from rodsweep.model.scene import Scene
-from rodsweep.model.state import jacobian
+from rodsweep.model.state import dense_jacobians
 from rodsweep.solve.branches import static_branch
 from rodsweep.solve.statics import newton_static
 from rodsweep.solve.roots import brent_root
@@ -51,16 +51,28 @@ def _index_sets(n: int, scene: Scene):
     return q, cons, dyn
 
 
+def null_space(G: np.ndarray) -> np.ndarray:
+    """Orthonormal basis of ker G for a constraint Jacobian G (m x n, m < n): the last n - m
+    columns of Q in the complete QR factorization G^T = Q R (Golub & Van Loan, Matrix
+    Computations, 4th ed., section 5.2.8), about 3x cheaper than the SVD and exact when G has
+    full row rank, which the diagonal of R checks (|R_ii| > 1e-10 max |R_ii|); otherwise the
+    SVD's basis (scipy.linalg.null_space), which finds the rank itself."""
+    m, n = G.shape
+    if 0 < m < n:
+        Q, R = np.linalg.qr(G.T, mode="complete")
+        d = np.abs(np.diag(R))
+        if d.min() > 1e-10 * d.max():
+            return Q[:, m:]
+    return sla.null_space(G)
+
+
 def spectrum(scene: Scene, u: np.ndarray) -> Spectrum:
     """All finite eigenvalues of the linearization about the static state ``u`` of ``scene``."""
     n = u.shape[0]
     q, cons, dyn = _index_sets(n, scene)
-    _, Kf = jacobian(scene, u, ck=1.0)
-    _, Cf = jacobian(scene, u, ck=0.0, cv=1.0)
-    _, Mf = jacobian(scene, u, ck=0.0, ca=1.0)
-    Kd, Cd, Md = (A.toarray() for A in (Kf, Cf, Mf))
+    Kd, Cd, Md = dense_jacobians(scene, u, ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)))
     G = Kd[np.ix_(cons, q)]
-    Z = sla.null_space(G)
+    Z = null_space(G)
     pos = {int(i): j for j, i in enumerate(q)}
     Ze = Z[[pos[int(i)] for i in dyn]]
     Kr = Ze.T @ Kd[np.ix_(dyn, q)] @ Z

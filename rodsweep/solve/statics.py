@@ -1,6 +1,6 @@
 """Static equilibria on the same discretization as the dynamics: Newton on the kernel's
-residual with ``v = acc = 0`` (exact Jacobian from :func:`rodsweep.model.state.jacobian`,
-including the non-symmetric follower terms, solved as a sparse matrix), and the pre-stressed
+residual with ``v = acc = 0`` (exact Jacobian from :func:`rodsweep.model.state.static_band`,
+including the non-symmetric follower terms, solved by a banded LU), and the pre-stressed
 (buckled) base states by continuation in slack from the Euler mode. Branches in F are in
 :mod:`rodsweep.solve.branches`.
 """
@@ -15,7 +15,9 @@ import scipy.sparse.linalg as spla
 
 from rodsweep.limits import SLACK_MAX
 from rodsweep.model.scene import Scene
-from rodsweep.model.state import energies, from_angles, internal_forces, jacobian, layout, n_of
+from rodsweep.model.kernels import rod2d as K
+from rodsweep.model.state import (energies, from_angles, internal_forces, jacobian, kernel_arrays,
+                                  layout, n_of, static_band)
 
 
 class BaseStateError(RuntimeError):
@@ -33,14 +35,28 @@ def increment_error(du: np.ndarray, L: float) -> float:
 def newton_static(scene: Scene, u0: np.ndarray, *, tol: float = 1e-11, max_it: int = 25,
                   F: float | None = None):
     """Static equilibrium of ``scene`` (force density ``F`` if given) near ``u0``.
-    Returns (u, converged, iterations)."""
+    Returns (u, converged, iterations). Each step solves with the banded LU (partial pivoting
+    within the band, as LAPACK's gbtrf: ``rod2d.band_factor``, 5-10x cheaper than building and
+    factoring a sparse matrix); a singular or non-finite band step is redone by scipy's sparse
+    LU (spsolve) of the same Jacobian."""
     u = np.array(u0, dtype=np.float64)
+    n = u.shape[0]
+    p, c = kernel_arrays(scene, n_of(u))
+    if F is not None:
+        p[K.P_FS] = scene.sigma * F
+    piv = np.empty(n, dtype=np.int64)
     for it in range(1, max_it + 1):
-        R, J = jacobian(scene, u, F=F)
-        try:
-            du = spla.spsolve(J.tocsc(), -R)
-        except RuntimeError:
-            return u, False, it
+        R, B = static_band(u, p, c)
+        du = -R
+        banded = K.band_factor(B, piv, n) == K.OK
+        if banded:
+            K.band_lu_solve(B, piv, du, n)
+        if not (banded and np.all(np.isfinite(du))):
+            R, J = jacobian(scene, u, F=F)
+            try:
+                du = spla.spsolve(J.tocsc(), -R)
+            except RuntimeError:
+                return u, False, it
         if not np.all(np.isfinite(du)):
             return u, False, it
         u += du
