@@ -453,11 +453,15 @@ class Work:
 
     def wall_s(self, workers: int, threads: bool = False) -> float | None:
         """Typical wall time on ``workers`` parallel workers (points are whole tasks), plus
-        their start-up unless they are ``threads`` of the sweep's process."""
+        their start-up unless they are ``threads`` of the sweep's process. In threads the points
+        whose work is Python holding the GIL run one at a time (:func:`rodsweep.sweep.in_threads`),
+        so the wall is at least ``gil_s``."""
         if self.cpu_s is None:
             return None
-        start = limits.WORKER_START_S if workers > 1 and not threads else 0.0
-        return start + self.cpu_s / max(1, min(workers, self.n_points))
+        share = self.cpu_s / max(1, min(workers, self.n_points))
+        if threads or workers <= 1:
+            return max(share, self.gil_s or 0.0)
+        return limits.WORKER_START_S + share
 
     def line(self, workers: int, threads: bool = False) -> str:
         wall = self.wall_s(workers, threads)

@@ -241,8 +241,12 @@ def test_dry_run_prints_points_and_estimate_and_writes_nothing(tmp_path):
     from rodsweep import limits
     study = parse_study(cfg.read_text(), str(cfg))
     w = study.work()
-    assert w.wall_s(2, threads=True) == pytest.approx(w.cpu_s / 2)
+    assert w.gil_s <= w.cpu_s / 2 and w.wall_s(2, threads=True) == pytest.approx(w.cpu_s / 2)
     assert w.wall_s(2) == pytest.approx(w.cpu_s / 2 + limits.WORKER_START_S)
+    # linear points hold the GIL and run one at a time in threads: their whole cost
+    lin = parse_study("study: critical\nsweep: {bc: [FF, PF], slack: [0.1, 0.3], method: linear}\n",
+                      "lin.yaml").work()
+    assert lin.gil_s == pytest.approx(lin.cpu_s) and lin.wall_s(2, threads=True) == pytest.approx(lin.cpu_s)
     assert sweep.choose_backend(study, "auto", 2, 6)[0] == "threads" and "on 2 threads" in lines[-1]
     loky = runner.invoke(app, ["simulate", str(cfg), "--dry-run", "--backend", "loky"])
     assert "on 2 workers" in loky.stdout.strip().splitlines()[-1]
