@@ -117,7 +117,7 @@ def _exit_now(code) -> None:
     threads; then the atexit handlers, which join multiprocessing's children; then flush stdout
     and stderr), but without its teardown of the modules: once the kernels are loaded, that
     teardown (numba's and LLVM's objects) takes 0.25-0.3 s, a fifth of a small sweep's fixed
-    cost (docs/performance.md section 6.1). Whatever a command writes is closed before it
+    cost (docs/performance.md section 6.10). Whatever a command writes is closed before it
     returns (the results file by the store, figures by savefig and PIL). Without CPython's
     ``threading._shutdown`` / ``atexit._run_exitfuncs``: a normal exit."""
     if code is None:
