@@ -321,6 +321,7 @@ import numpy as np                                    # noqa: E402
 import scipy.linalg as sla                            # noqa: E402
 import scipy.sparse.linalg as spla                    # noqa: E402
 
+from rodsweep.model.linalg import null_space           # noqa: E402
 from rodsweep.model.state import jacobian             # noqa: E402
 from rodsweep.solve.branches import state_at_force    # noqa: E402
 from rodsweep.solve.statics import increment_error, newton_static  # noqa: E402
@@ -329,14 +330,14 @@ from rodsweep.solve.statics import increment_error, newton_static  # noqa: E402
 def test_null_space_by_qr_is_the_svd_kernel_and_falls_back_when_rank_deficient():
     rng = np.random.default_rng(3)
     G = rng.standard_normal((30, 47))
-    Z = _stability.null_space(G)
+    Z = null_space(G)
     Zs = sla.null_space(G)
     assert Z.shape == Zs.shape == (47, 17)
     np.testing.assert_allclose(Z.T @ Z, np.eye(17), atol=1e-12)
     np.testing.assert_allclose(G @ Z, 0.0, atol=1e-12)
     np.testing.assert_allclose(Z @ Z.T, Zs @ Zs.T, atol=1e-12)   # the same subspace
     Gd = np.vstack([G, G[:1] + G[1:2]])          # a dependent row: rank 30 of 31 rows
-    Zd = _stability.null_space(Gd)
+    Zd = null_space(Gd)
     assert Zd.shape == (47, 17)
     np.testing.assert_allclose(Gd @ Zd, 0.0, atol=1e-11)
 

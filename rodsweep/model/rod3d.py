@@ -19,11 +19,11 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from rodsweep.model.kernels import rod3d as K
+from rodsweep.model.linalg import dense_from_band, null_space
 from rodsweep.model.scene import Scene
 
 PINS = {"spherical": K.BC_PINNED, "hinge": K.BC_HINGE}
@@ -348,6 +348,17 @@ def integrate3d(scene: Scene, state: State3D, *, n_elements: int, dt: float = 0.
 
 
 # ------------------------------------------------------------------------------ statics
+def _band3d(u, v, acc, t, p, c, ck, cv, ca):
+    """Residual R (n,) and banded Jacobian B (n, rod3d.BW) from the kernel arrays ``p``, ``c``."""
+    n = u.shape[0]
+    z = np.zeros(n)
+    R = np.empty(n)
+    B = np.empty((n, K.BW))
+    K.assemble(np.asarray(u, float), z if v is None else v, z if acc is None else acc, t, p, c,
+               ck, cv, ca, 0, R, B)
+    return R, B
+
+
 def jacobian3d(scene: Scene, u: np.ndarray, v=None, acc=None, *, ck=1.0, cv=0.0, ca=0.0,
                F=None, t=_NO_PULSE, **kw):
     """Residual R (n,) and sparse Jacobian ck dR/du + cv dR/dv + ca dR/dacc (CSR). ``F``
@@ -357,11 +368,7 @@ def jacobian3d(scene: Scene, u: np.ndarray, v=None, acc=None, *, ck=1.0, cv=0.0,
     p, c = kernel_arrays3d(scene, N, **kw)
     if F is not None:
         p[K.P_FS] = scene.sigma * F
-    z = np.zeros(n)
-    R = np.empty(n)
-    B = np.empty((n, K.BW))
-    K.assemble(np.asarray(u, float), z if v is None else v, z if acc is None else acc, t, p, c,
-               ck, cv, ca, 0, R, B)
+    R, B = _band3d(u, v, acc, t, p, c, ck, cv, ca)
     rows = np.repeat(np.arange(n), K.BW)
     cols = rows + np.tile(np.arange(K.BW) - K.KL, n)
     vals = B.ravel()
@@ -422,11 +429,17 @@ class Spectrum3D:
         return float(self.mu[0].real)
 
 
+def dense_jacobians3d(scene, u, coefficients, **kw) -> list[np.ndarray]:
+    """Dense Jacobians ``ck dR/du + cv dR/dv + ca dR/dacc`` at the state ``u`` at rest, one per
+    ``(ck, cv, ca)``: the band assembly unpacked (rodsweep.model.linalg), the kernel arrays
+    built once."""
+    p, c = kernel_arrays3d(scene, n_elements_of(u), **kw)
+    return [dense_from_band(_band3d(u, None, None, _NO_PULSE, p, c, ck, cv, ca)[1], K.KL)
+            for ck, cv, ca in coefficients]
+
+
 def _matrices(scene, u, **kw):
-    Kf = jacobian3d(scene, u, ck=1.0, **kw)[1].toarray()
-    Cf = jacobian3d(scene, u, ck=0.0, cv=1.0, **kw)[1].toarray()
-    Mf = jacobian3d(scene, u, ck=0.0, ca=1.0, **kw)[1].toarray()
-    return Kf, Cf, Mf
+    return dense_jacobians3d(scene, u, ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)), **kw)
 
 
 def _sets(scene, u, **kw):
@@ -472,7 +485,7 @@ def _reduce(Kd, Cd, Md, q, cons, dyn, neutral_q=None) -> Reduced:
     module does; ``neutral_q`` (len(q),): a candidate exact null mode, put first in Z if it lies
     in ker G and the reduced K annihilates it (to 1e-9 relative)."""
     G = Kd[np.ix_(cons, q)]
-    Z = sla.null_space(G)
+    Z = null_space(G)
     pos = {int(i): j for j, i in enumerate(q)}
     rows = [pos[int(i)] for i in dyn]
     deflated = False
@@ -483,7 +496,7 @@ def _reduce(Kd, Cd, Md, q, cons, dyn, neutral_q=None) -> Reduced:
         kscale = np.abs(Kd[np.ix_(dyn, q)]).max() * np.linalg.norm(neutral_q)
         if in_ker and np.linalg.norm(kres) < 1e-9 * kscale:
             xi /= np.linalg.norm(xi)
-            Z = Z @ np.column_stack([xi, sla.null_space(xi[None, :])])
+            Z = Z @ np.column_stack([xi, null_space(xi[None, :])])
             deflated = True
     Ze = Z[rows]
     Kr = Ze.T @ Kd[np.ix_(dyn, q)] @ Z

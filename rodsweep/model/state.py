@@ -16,6 +16,7 @@ import scipy.sparse as sp
 
 from rodsweep.limits import N_MIN
 from rodsweep.model.kernels import rod2d as K
+from rodsweep.model.linalg import dense_from_band
 from rodsweep.model.scene import Scene
 
 END_CODES = {"free": K.BC_FREE, "pinned": K.BC_PINNED, "clamped": K.BC_CLAMPED}
@@ -161,19 +162,9 @@ def dense_jacobians(scene: Scene, u: np.ndarray, coefficients) -> list[np.ndarra
     one per ``(ck, cv, ca)`` in ``coefficients``: :func:`static_band`'s banded assembly unpacked
     into a dense array, with the kernel arrays built once (for dense eigenproblems, without the
     sparse matrix of :func:`jacobian`)."""
-    n = u.shape[0]
     p, c = kernel_arrays(scene, n_of(u))
-    rows = np.repeat(np.arange(n), K.BW)
-    cols = rows + np.tile(np.arange(K.BW) - K.KL, n)
-    keep = (cols >= 0) & (cols < n)
-    rows, cols = rows[keep], cols[keep]
-    out = []
-    for ck, cv, ca in coefficients:
-        _, B = static_band(u, p, c, ck=ck, cv=cv, ca=ca)
-        A = np.zeros((n, n))
-        A[rows, cols] = B.ravel()[keep]
-        out.append(A)
-    return out
+    return [dense_from_band(static_band(u, p, c, ck=ck, cv=cv, ca=ca)[1], K.KL)
+            for ck, cv, ca in coefficients]
 
 
 def energies(scene: Scene, u: np.ndarray, v: np.ndarray | None = None) -> tuple[float, float]:

@@ -29,10 +29,10 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
-import scipy.linalg as sla
 import scipy.sparse.linalg as spla
 
 from rodsweep.model import rod3d as R3
+from rodsweep.model.linalg import null_space
 from rodsweep.model.scene import Perturbation, Scene
 from rodsweep.model.solver import Solver
 from rodsweep.model.state import State
@@ -200,11 +200,11 @@ def _oop_basis(scene: Scene, u3: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(slots, Z): the out-of-plane position/rotation slots of the kernel vector that move, and an
     orthonormal basis Z of the null space of the linearized out-of-plane constraints there."""
     kw = kw3d(scene)
-    Kf = R3.jacobian3d(scene, u3, ck=1.0, **kw)[1].toarray()
+    Kf, = R3.dense_jacobians3d(scene, u3, ((1.0, 0.0, 0.0),), **kw)
     q, cons, dyn = R3._sets(scene, u3, **kw)
     even, odd = R3._blocks(scene, u3, **kw)
     qo, co = q[odd[q]], cons[odd[cons]]
-    Z = sla.null_space(Kf[np.ix_(co, qo)])
+    Z = null_space(Kf[np.ix_(co, qo)])
     return qo, Z
 
 

@@ -14,8 +14,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
 
+from rodsweep.model.linalg import null_space
 from rodsweep.model.scene import Scene
 from rodsweep.model.state import dense_jacobians
 from rodsweep.solve.branches import static_branch
@@ -49,21 +49,6 @@ def _index_sets(n: int, scene: Scene):
     cons = np.concatenate([k[k % 5 >= 3], np.array(fixed, dtype=int)])
     dyn = np.array([i for i in q if i not in set(fixed)])
     return q, cons, dyn
-
-
-def null_space(G: np.ndarray) -> np.ndarray:
-    """Orthonormal basis of ker G for a constraint Jacobian G (m x n, m < n): the last n - m
-    columns of Q in the complete QR factorization G^T = Q R (Golub & Van Loan, Matrix
-    Computations, 4th ed., section 5.2.8), about 3x cheaper than the SVD and exact when G has
-    full row rank, which the diagonal of R checks (|R_ii| > 1e-10 max |R_ii|); otherwise the
-    SVD's basis (scipy.linalg.null_space), which finds the rank itself."""
-    m, n = G.shape
-    if 0 < m < n:
-        Q, R = np.linalg.qr(G.T, mode="complete")
-        d = np.abs(np.diag(R))
-        if d.min() > 1e-10 * d.max():
-            return Q[:, m:]
-    return sla.null_space(G)
 
 
 def spectrum(scene: Scene, u: np.ndarray) -> Spectrum:
