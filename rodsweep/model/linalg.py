@@ -1,5 +1,6 @@
-"""Dense linear algebra shared by the planar and the 3D model's linear stability: a banded
-Jacobian unpacked into a dense array, and the null space of a constraint Jacobian."""
+"""Linear algebra shared by the planar and the 3D model: a banded Jacobian in the kernels'
+layout unpacked into a dense or a sparse matrix, and the null space of a constraint Jacobian
+(the linear stability's reduction)."""
 
 from __future__ import annotations
 
@@ -7,27 +8,39 @@ from functools import lru_cache
 
 import numpy as np
 import scipy.linalg as sla
+import scipy.sparse as sp
 
 
 @lru_cache(maxsize=16)
-def _band_index(n: int, bw: int, KL: int) -> tuple[np.ndarray, np.ndarray]:
-    """Flat indices into B (n, bw) and into the dense n x n matrix of the entries inside it."""
+def _band_index(n: int, bw: int, KL: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(src, rows, cols): the flat indices into B (n, bw) of the entries inside the n x n
+    matrix, and their rows and columns there (cached per shape: read-only arrays)."""
     rows = np.repeat(np.arange(n), bw)
     cols = rows + np.tile(np.arange(bw) - KL, n)
     keep = (cols >= 0) & (cols < n)
-    src, dst = np.flatnonzero(keep), rows[keep] * n + cols[keep]
-    src.flags.writeable = dst.flags.writeable = False
-    return src, dst
+    out = np.flatnonzero(keep), rows[keep], cols[keep]
+    for a in out:
+        a.flags.writeable = False
+    return out
 
 
 def dense_from_band(B: np.ndarray, KL: int) -> np.ndarray:
     """The n x n matrix A of a band array B (n, BW) in the kernels' layout, B[r, col - r + KL]
     = A[r, col]; entries outside the matrix are dropped."""
     n, bw = B.shape
-    src, dst = _band_index(n, bw, KL)
-    A = np.zeros(n * n)
-    A[dst] = B.ravel()[src]
-    return A.reshape(n, n)
+    src, rows, cols = _band_index(n, bw, KL)
+    A = np.zeros((n, n))
+    A[rows, cols] = B.ravel()[src]
+    return A
+
+
+def csr_from_band(B: np.ndarray, KL: int) -> sp.csr_matrix:
+    """The same matrix as :func:`dense_from_band`, sparse (CSR), its zero entries left out."""
+    n, bw = B.shape
+    src, rows, cols = _band_index(n, bw, KL)
+    vals = B.ravel()[src]
+    nz = vals != 0.0
+    return sp.csr_matrix((vals[nz], (rows[nz], cols[nz])), shape=(n, n))
 
 
 def null_space(G: np.ndarray) -> np.ndarray:

@@ -19,11 +19,10 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from rodsweep.model.kernels import rod3d as K
-from rodsweep.model.linalg import dense_from_band, null_space
+from rodsweep.model.linalg import csr_from_band, dense_from_band, null_space
 from rodsweep.model.scene import Scene
 
 PINS = {"spherical": K.BC_PINNED, "hinge": K.BC_HINGE}
@@ -363,17 +362,12 @@ def jacobian3d(scene: Scene, u: np.ndarray, v=None, acc=None, *, ck=1.0, cv=0.0,
                F=None, t=_NO_PULSE, **kw):
     """Residual R (n,) and sparse Jacobian ck dR/du + cv dR/dv + ca dR/dacc (CSR). ``F``
     overrides the force density."""
-    n = u.shape[0]
     N = n_elements_of(u)
     p, c = kernel_arrays3d(scene, N, **kw)
     if F is not None:
         p[K.P_FS] = scene.sigma * F
     R, B = _band3d(u, v, acc, t, p, c, ck, cv, ca)
-    rows = np.repeat(np.arange(n), K.BW)
-    cols = rows + np.tile(np.arange(K.BW) - K.KL, n)
-    vals = B.ravel()
-    keep = (cols >= 0) & (cols < n) & (vals != 0.0)
-    return R, sp.csr_matrix((vals[keep], (rows[keep], cols[keep])), shape=(n, n))
+    return R, csr_from_band(B, K.KL)
 
 
 def newton_static3d(scene: Scene, u0: np.ndarray, *, tol: float = 1e-11, max_it: int = 30,

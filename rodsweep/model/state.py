@@ -12,11 +12,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse as sp
 
 from rodsweep.limits import N_MIN
 from rodsweep.model.kernels import rod2d as K
-from rodsweep.model.linalg import dense_from_band
+from rodsweep.model.linalg import csr_from_band, dense_from_band
 from rodsweep.model.scene import Scene
 
 END_CODES = {"free": K.BC_FREE, "pinned": K.BC_PINNED, "clamped": K.BC_CLAMPED}
@@ -145,16 +144,11 @@ def jacobian(scene: Scene, u: np.ndarray, v=None, acc=None, *, ck=1.0, cv=0.0, c
     """Residual R (n,) and sparse Jacobian ``ck dR/du + cv dR/dv + ca dR/dacc`` (CSR, n x n) of
     the planar equations of motion (:func:`static_band`). ``F`` overrides the scene's force
     density (any sign: continuation may step below 0). No perturbation pulse."""
-    n = u.shape[0]
     p, c = kernel_arrays(scene, n_of(u))
     if F is not None:
         p[K.P_FS] = scene.sigma * F
     R, B = static_band(u, p, c, v=v, acc=acc, ck=ck, cv=cv, ca=ca)
-    rows = np.repeat(np.arange(n), K.BW)
-    cols = rows + np.tile(np.arange(K.BW) - K.KL, n)
-    vals = B.ravel()
-    keep = (cols >= 0) & (cols < n) & (vals != 0.0)
-    return R, sp.csr_matrix((vals[keep], (rows[keep], cols[keep])), shape=(n, n))
+    return R, csr_from_band(B, K.KL)
 
 
 def dense_jacobians(scene: Scene, u: np.ndarray, coefficients) -> list[np.ndarray]:
