@@ -94,6 +94,26 @@ def test_cached_branch_gives_the_same_points_in_any_order():
         assert branches.CACHE_STATS["branch_hits"] == 2 and branches.CACHE_STATS["base_hits"] == 2
 
 
+@pytest.mark.parametrize("bc, forces", [("FF", (2.0, 7.0, 11.9)), ("PF", (3.0, 8.5, 9.1))])
+def test_coarse_walk_gives_the_states_of_a_fine_walk(bc, forces):
+    """branch_through walks with steps up to WALK_MAX_DS (its points only seed a Newton solve):
+    the states it gives at F are those of a walk with steps 16x shorter, up to just below the
+    fold (FF 11.94, PF 9.2 N/m at slack 0.3, N = 40), and beyond the fold neither gives one."""
+    sc = paper_scene(bc, slack=0.3, drag="morrison")
+    u0 = base_state(sc, 40).u
+    fine = branches.static_branch(sc, u0, F_max=30.0, max_ds=branches.WALK_MAX_DS / 16,
+                                  stop_at_fold=True, max_points=2000)
+    for F in forces + (20.0,):
+        coarse = branches.branch_through(sc, u0, F, cache=False)
+        a = branches.state_at_force(sc, u0, F, branch=coarse)
+        b = branches.state_at_force(sc, u0, F, branch=fine)
+        if F == 20.0:
+            assert a is None and b is None
+        else:
+            assert np.max(np.abs(a - b)) < 1e-9
+    assert fine.folds and len(coarse.F) < len(fine.F) / 4
+
+
 def test_cached_branch_shared_by_threads_gives_the_same_points():
     """The threads backend runs points of one scene at once: threads that walk the same cached
     branch (and ask for its base state) at the same time give the same points as walks of

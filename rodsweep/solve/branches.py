@@ -274,6 +274,16 @@ def scene_key(scene: Scene, n_elements: int) -> str:
     return hashlib.sha1(text.encode()).hexdigest()
 
 
+#: largest arclength step of a :func:`branch_through` walk (the metric of :func:`static_branch`).
+#: Its points only seed :func:`state_at_force`'s Newton at tol 1e-11, so they need not be dense:
+#: at 4x :func:`static_branch`'s default the walk to the fold takes 3-4x fewer steps (FF / PF at
+#: slack 0.3, N = 100: 112 / 86 -> 36 / 29 points, 2-3x less time; the cantilever to 20 N/m
+#: 184 -> 52) and the states it gives agree with a fine walk's to 1e-9 (tests/test_frequency.py).
+#: Near a fold the steps still shrink with the corrector's iteration count: the last point
+#: before FF's fold at 12.058 N/m moves from 12.0529 to 12.0569 N/m, PF's (fold 9.23-9.25)
+#: from 9.2205 to 9.2189 N/m.
+WALK_MAX_DS = 8.0
+
 #: guards every per-process cache and the keys being made (the ``threads`` backend runs
 #: several points in one process)
 _LOCK = threading.Lock()
@@ -332,7 +342,8 @@ def branch_through(scene: Scene, base_u: np.ndarray, F: float, *, max_points: in
     where they stopped when a later call asks for a larger F (``cache=False``: a walk of its
     own, with the same points)."""
     def start():
-        return _Walk.start(scene.with_(F=0.0), base_u, F0=0.0, ds=0.5, tol=1e-10, max_ds=2.0)
+        return _Walk.start(scene.with_(F=0.0), base_u, F0=0.0, ds=0.5, tol=1e-10,
+                           max_ds=WALK_MAX_DS)
     if cache:
         key = scene_key(scene, base_u.shape[0] // 5) + hashlib.sha1(
             np.ascontiguousarray(base_u, dtype=np.float64).tobytes()).hexdigest()
