@@ -88,6 +88,27 @@ def test_in_process_backends_start_no_loky_and_import_no_joblib(tmp_path, backen
     assert res.stdout.strip().splitlines()[-1] == "[]"
 
 
+@pytest.mark.parametrize("study, text", [
+    ("critical", "study: critical\nsweep: {bc: cantilever, drag: stokes, method: [linear, bisection]}\n"
+                 "force: {bracket: [1.0, 8.0], F_max: 20.0, rtol: 0.05}\nsolver: {n_elements: 8}\n"),
+    ("frequency", "study: frequency\nsweep: {bc: [cantilever, FF], slack: 0.3, drag: morrison, "
+                  "F: 20.0}\nsolver: {n_elements: 10, t_end: 10.0, t_max: 10.0}\n")])
+def test_planar_studies_import_no_scipy_sparse(tmp_path, study, text):
+    """scipy.sparse is imported lazily (rodsweep.model.linalg): a planar critical study
+    (linear and bisection) and a frequency study with a folded branch, run through the entry
+    point in a fresh interpreter, finish without importing it."""
+    cfg = tmp_path / "s.yaml"
+    cfg.write_text(text)
+    code = ("import atexit, sys\nfrom rodsweep.cli import main\n"
+            "atexit.register(lambda: print(sorted(m for m in sys.modules "
+            "if m.startswith('scipy.sparse'))))\n"
+            f"sys.argv = ['rodsweep', {study!r}, {str(cfg)!r}, '-o', {str(tmp_path / 's.h5')!r}, "
+            "'-j', '1', '-q']\nmain()\n")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.strip().splitlines()[-1] == "[]"
+
+
 def test_all_done_gives_exit_0(tmp_path):
     cfg = tmp_path / "ok.yaml"
     cfg.write_text("study: toy\nsweep: {F: [1, 2]}\n")

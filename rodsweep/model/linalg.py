@@ -1,6 +1,14 @@
 """Linear algebra shared by the planar and the 3D model: a banded Jacobian in the kernels'
 layout unpacked into a dense or a sparse matrix, and the null space of a constraint Jacobian
-(the linear stability's reduction)."""
+(the linear stability's reduction).
+
+scipy.sparse is imported inside the functions that use it, here and across ``rodsweep.model``
+and ``rodsweep.solve`` (``# noqa: PLC0415 - lazy scipy``): scipy.sparse with scipy.sparse.linalg
+costs 0.15-0.2 s per process on our machines, and a planar frequency, bisection or linear-
+stability run needs it only on its fallbacks (a singular band step, a failed block elimination).
+The 3D, Floquet and orbit solvers import it when they run. (scipy.linalg stays a module import:
+numba's own numpy support imports it for BLAS at the first dispatch, numba.np.linalg.ensure_blas.)
+tests/test_sweep.py checks that planar studies run in a fresh process never import it."""
 
 from __future__ import annotations
 
@@ -8,7 +16,6 @@ from functools import lru_cache
 
 import numpy as np
 import scipy.linalg as sla
-import scipy.sparse as sp
 
 
 @lru_cache(maxsize=16)
@@ -34,8 +41,10 @@ def dense_from_band(B: np.ndarray, KL: int) -> np.ndarray:
     return A
 
 
-def csr_from_band(B: np.ndarray, KL: int) -> sp.csr_matrix:
-    """The same matrix as :func:`dense_from_band`, sparse (CSR), its zero entries left out."""
+def csr_from_band(B: np.ndarray, KL: int):
+    """The same matrix as :func:`dense_from_band`, sparse (scipy CSR), its zero entries left out."""
+    import scipy.sparse as sp  # noqa: PLC0415 - lazy scipy, see rodsweep.model.linalg
+
     n, bw = B.shape
     src, rows, cols = _band_index(n, bw, KL)
     vals = B.ravel()[src]

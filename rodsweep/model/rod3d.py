@@ -19,7 +19,6 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse.linalg as spla
 
 from rodsweep.model.kernels import rod3d as K
 from rodsweep.model.linalg import csr_from_band, dense_from_band, null_space
@@ -378,6 +377,7 @@ def newton_static3d(scene: Scene, u0: np.ndarray, *, tol: float = 1e-11, max_it:
     block and keep the out-of-plane unknowns at 0. By the reflection z -> -z the out-of-plane
     residual vanishes identically at planar states, and the full static Jacobian of a round FF
     or PF rod is singular there (the state can turn about the chord)."""
+    import scipy.sparse.linalg as spla  # noqa: PLC0415 - lazy scipy, see rodsweep.model.linalg
     u = np.array(u0, dtype=np.float64)
     n = u.shape[0]
     qm = q_mask(n_elements_of(u))

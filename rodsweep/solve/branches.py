@@ -25,8 +25,6 @@ from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from rodsweep.model.kernels import rod2d as K
 from rodsweep.model.scene import Scene
@@ -205,6 +203,9 @@ def _solve_bordered(system: _System, u, F, ev, cu, d, rhs_u, rhs_F):
             scale = math.sqrt(np.sum(rhs_u**2) + rhs_F**2)
             if res <= BORDER_RTOL * max(scale, 1e-300):
                 return x, y
+    import scipy.sparse as sp  # noqa: PLC0415 - lazy scipy, see rodsweep.model.linalg
+    import scipy.sparse.linalg as spla  # noqa: PLC0415 - lazy scipy, see rodsweep.model.linalg
+
     _, J = jacobian(system.scene, u, F=F)
     A = sp.bmat([[J, sp.csr_matrix(RF[:, None])], [sp.csr_matrix(cu[None, :]), np.array([[d]])]],
                 format="csc")

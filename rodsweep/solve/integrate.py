@@ -21,8 +21,8 @@ from rodsweep.model.kernels import rod3d as K3
 from rodsweep.model.rod3d import State3D, jacobian3d, straight_state3d
 from rodsweep.model.scene import Scene, paper_scene
 from rodsweep.model.solver import Solver
-from rodsweep.model.state import (State, energies, internal_forces, jacobian, kernel_arrays, layout,
-                                  straight_state)
+from rodsweep.model.state import (State, energies, internal_forces, kernel_arrays, layout,
+                                  static_band, straight_state)
 from rodsweep.solve.branches import static_branch
 from rodsweep.solve.model3d import integrate3d, kw3d
 
@@ -230,7 +230,7 @@ def warm_up(*, points=None, model: str = "planar", extra=None) -> WarmUp:
     argument types, in the calling process, before workers start, so that workers only load the
     cache.
 
-    Planar statics (``rod2d.assemble`` through :func:`rodsweep.model.state.jacobian`,
+    Planar statics (``rod2d.assemble`` through :func:`rodsweep.model.state.static_band`,
     ``rod2d.energies``, and the banded LU kernels of the continuation's bordered solves) are
     always warmed; planar dynamics (``rod2d.run`` and what it calls)
     unless ``points`` (the sweep's point dicts) are given and every one has ``method: linear``:
@@ -247,7 +247,7 @@ def warm_up(*, points=None, model: str = "planar", extra=None) -> WarmUp:
     sc = paper_scene("cantilever", F=0.1, drag="morrison")
     st = straight_state(sc, 4)
     with numba_event.install_recorder("numba:compile") as rec:
-        jacobian(sc, st.u)
+        static_band(st.u, *kernel_arrays(sc, 4))
         energies(sc, st.u)
         static_branch(sc, st.u, F_max=0.3, max_points=3)   # the banded bordered solves
         if dynamics:

@@ -12,7 +12,6 @@ from rod2d's by O(h^2) (discrete Darboux vector (2/h) sin(dtheta/2) against dthe
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse.linalg as spla
 
 from rodsweep.model import rod3d as R3
 from rodsweep.model.scene import Scene
@@ -36,6 +35,7 @@ def lift(scene: Scene, u2d: np.ndarray, F: float | None = None, *, tol: float = 
     out-of-plane unknowns held at 0. The reflection z -> -z makes the out-of-plane residual
     vanish identically at planar states, and the in-plane block has no symmetry mode (the 3D
     static Jacobian of a round FF or PF rod is singular: the state can turn about the chord)."""
+    import scipy.sparse.linalg as spla  # noqa: PLC0415 - lazy scipy, see rodsweep.model.linalg
     N = (u2d.shape[0] - 2) // 5
     kw = kw3d(scene)
     u = R3.embed_planar(u2d, N)

@@ -44,7 +44,6 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse.linalg as spla
 
 from rodsweep import observables as obs
 from rodsweep.model.kernels import rod2d as K
@@ -228,6 +227,7 @@ def _err(omap: OrbitMap, r: np.ndarray, T: float) -> float:
 
 
 def _gmres(matvec, b, n, tol, maxiter=6):
+    import scipy.sparse.linalg as spla  # noqa: PLC0415 - lazy scipy, see rodsweep.model.linalg
     A = spla.LinearOperator((n, n), matvec=matvec, dtype=float)
     count = [0]
 
@@ -373,6 +373,7 @@ def _orbit(omap, ev, ok, its, prods, res) -> Orbit:
 
 def floquet(omap: OrbitMap, orb: Orbit, *, k: int = 12, ev: MapEval | None = None) -> np.ndarray:
     """Fill ``orb.multipliers`` (the ``k`` largest in modulus) and ``orb.trivial``."""
+    import scipy.sparse.linalg as spla  # noqa: PLC0415 - lazy scipy, see rodsweep.model.linalg
     ev = ev if ev is not None and ev.ok else evaluate(omap, orb.state, orb.T, orb.F)
     nz = 4 * omap.m
     A = spla.LinearOperator((nz, nz), matvec=lambda x: jvp(omap, ev, x), dtype=float)

@@ -29,7 +29,6 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
-import scipy.sparse.linalg as spla
 
 from rodsweep.model import rod3d as R3
 from rodsweep.model.linalg import null_space
@@ -220,6 +219,7 @@ def oop_floquet(scene: Scene, state: State, period: float, *, solver: Solver,
     module docstring) and its ``n_mult`` largest multipliers found by ARPACK. ``eps`` is the
     perturbation size relative to L (and L/T for velocities). ``stable`` allows ``tol`` for the
     discretization error of the multipliers."""
+    import scipy.sparse.linalg as spla  # noqa: PLC0415 - lazy scipy, see rodsweep.model.linalg
     L = scene.rod.L
     # a whole number of steps per period, as close to solver.dt as possible
     solver = replace(solver, dt=period / max(1, round(period / solver.dt)))

@@ -11,7 +11,6 @@ import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-import scipy.sparse.linalg as spla
 
 from rodsweep.limits import SLACK_MAX
 from rodsweep.model.scene import Scene
@@ -52,6 +51,8 @@ def newton_static(scene: Scene, u0: np.ndarray, *, tol: float = 1e-11, max_it: i
         if banded:
             K.band_lu_solve(B, piv, du, n)
         if not (banded and np.all(np.isfinite(du))):
+            import scipy.sparse.linalg as spla  # noqa: PLC0415 - lazy scipy, see rodsweep.model.linalg
+
             R, J = jacobian(scene, u, F=F)
             try:
                 du = spla.spsolve(J.tocsc(), -R)
