@@ -879,3 +879,36 @@ def test_full_spectrum_is_the_union_of_the_planar_blocks():
     d = np.abs(full[:, None] - both[None, :])
     tol = 1e-7 * np.maximum(np.abs(full)[:, None], 1.0)
     assert np.all((d < tol).any(1)) and np.all((d < tol.max()).any(0))
+
+
+@pytest.mark.parametrize("bc, slack, F, planar", [("FF", 0.3, 5.0, True), ("PF", 0.3, 4.0, True),
+                                                  ("cantilever", 0.0, 1.0, False)])
+def test_static_newton_on_the_band_matches_the_sparse_lu(bc, slack, F, planar):
+    """newton_static3d steps on the band (a planar solve pins the out-of-plane unknowns in the
+    band, linalg.pin_band) and converges to the state that Newton with scipy's sparse LU of the
+    free block of the CSR Jacobian converges to, from the same perturbed guess; a planar solve
+    leaves the out-of-plane unknowns at 0."""
+    import scipy.sparse.linalg as spla
+    from rodsweep.solve.model3d import kw3d
+    from rodsweep.solve.statics import base_state
+    sc = paper_scene(bc, slack=slack, drag="morrison")
+    N = 12
+    u3 = M.embed_planar(base_state(sc, N).u, N)
+    free = M._blocks(sc, u3)[0] if planar else np.ones(u3.shape[0], dtype=bool)
+    k = np.arange(u3.shape[0])
+    guess = u3 + np.where(free, 1e-3 * np.sin(k), 0.0)
+    kw = kw3d(sc)
+    ub, ok, its = M.newton_static3d(sc, guess, F=F, planar=planar, tol=1e-12, **kw)
+    us, idx = guess.copy(), np.flatnonzero(free)
+    for _ in range(30):
+        R, J = M.jacobian3d(sc, us, F=F, **kw)
+        du = spla.spsolve(J.tocsc()[idx][:, idx].tocsc(), -R[idx])
+        us[idx] += du
+        if np.abs(du).max() < 1e-13:
+            break
+    assert ok and its <= 8
+    assert np.abs(ub - us).max() < 1e-10
+    assert np.all(ub[~free] == 0.0)
+    R0, _ = M.jacobian3d(sc, guess, F=F, **kw)
+    R, _ = M.jacobian3d(sc, ub, F=F, **kw)
+    assert np.abs(R).max() < 1e-9 * np.abs(R0).max()

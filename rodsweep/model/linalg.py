@@ -52,6 +52,20 @@ def csr_from_band(B: np.ndarray, KL: int):
     return sp.csr_matrix((vals[nz], (rows[nz], cols[nz])), shape=(n, n))
 
 
+def pin_band(B: np.ndarray, KL: int, fixed: np.ndarray) -> None:
+    """Hold the unknowns ``fixed`` (bool mask) in the band array B (kernels' layout, C order),
+    in place: their rows and columns become zero, their diagonal 1. A solve with the right-hand
+    side 0 at ``fixed`` then returns 0 there and, elsewhere, the solution of the principal block
+    of the free unknowns, with the band and the banded LU of the whole system."""
+    if not B.flags.c_contiguous:
+        raise ValueError("pin_band needs a C-contiguous band array")
+    n, bw = B.shape
+    src, rows, cols = _band_index(n, bw, KL)
+    flat = B.reshape(-1)
+    flat[src[fixed[rows] | fixed[cols]]] = 0.0
+    B[np.flatnonzero(fixed), KL] = 1.0
+
+
 def null_space(G: np.ndarray) -> np.ndarray:
     """Orthonormal basis of ker G for a constraint Jacobian G (m x n, m < n): the last n - m
     columns of Q in the complete QR factorization G^T = Q R (Golub & Van Loan, Matrix

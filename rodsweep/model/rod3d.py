@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rodsweep.model.kernels import rod3d as K
-from rodsweep.model.linalg import csr_from_band, dense_from_band, null_space
+from rodsweep.model.linalg import csr_from_band, dense_from_band, null_space, pin_band
 from rodsweep.model.scene import Scene
 
 PINS = {"spherical": K.BC_PINNED, "hinge": K.BC_HINGE}
@@ -376,27 +376,33 @@ def newton_static3d(scene: Scene, u0: np.ndarray, *, tol: float = 1e-11, max_it:
     ``planar`` (default: whether ``u0`` is planar, z = p1 = p2 = 0): solve only the in-plane
     block and keep the out-of-plane unknowns at 0. By the reflection z -> -z the out-of-plane
     residual vanishes identically at planar states, and the full static Jacobian of a round FF
-    or PF rod is singular there (the state can turn about the chord)."""
-    import scipy.sparse.linalg as spla  # noqa: PLC0415 - lazy scipy, see rodsweep.model.linalg
+    or PF rod is singular there (the state can turn about the chord).
+
+    Each step solves on the band (``rod3d.band_solve``, the integrator's banded LU), the
+    out-of-plane unknowns of a planar solve held by :func:`rodsweep.model.linalg.pin_band`; a
+    singular or non-finite band step is redone by scipy's sparse LU of the same block."""
     u = np.array(u0, dtype=np.float64)
     n = u.shape[0]
-    qm = q_mask(n_elements_of(u))
+    N = n_elements_of(u)
+    qm = q_mask(N)
     pos = qm & ((np.arange(n) - 2) % K.BLK < 3)
     if planar is None:
         planar = (np.abs(positions(u)[:, 2]).max() == 0.0
                   and np.abs(quaternions(u)[:, 1:3]).max() == 0.0)
-    idx = np.flatnonzero(_blocks(scene, u)[0]) if planar else np.arange(n)
+    free = _blocks(scene, u)[0] if planar else np.ones(n, dtype=bool)
+    p, c = kernel_arrays3d(scene, N, **kw)
+    if F is not None:
+        p[K.P_FS] = scene.sigma * F
     L = scene.rod.L
     for it in range(1, max_it + 1):
-        R, Jm = jacobian3d(scene, u, F=F, **kw)
-        Jm = Jm.tocsc()
+        R, B = _band3d(u, None, None, _NO_PULSE, p, c, 1.0, 0.0, 0.0)
+        du = np.where(free, -R, 0.0)
         if planar:
-            Jm = Jm[idx][:, idx].tocsc()
-        try:
-            du = np.zeros(n)
-            du[idx] = spla.spsolve(Jm, -R[idx])
-        except RuntimeError:
-            return u, False, it
+            pin_band(B, K.KL, ~free)
+        if K.band_solve(B, du, n) != K.OK or not np.all(np.isfinite(du)):
+            du = _sparse_step(scene, u, F, free, kw)
+            if du is None:
+                return u, False, it
         if not np.all(np.isfinite(du)):
             return u, False, it
         u += du
@@ -404,6 +410,20 @@ def newton_static3d(scene: Scene, u0: np.ndarray, *, tol: float = 1e-11, max_it:
         if err < tol:
             return u, True, it
     return u, False, max_it
+
+
+def _sparse_step(scene, u, F, free, kw):
+    """The Newton step of :func:`newton_static3d` by scipy's sparse LU of the free block (None
+    when it is singular)."""
+    import scipy.sparse.linalg as spla  # noqa: PLC0415 - lazy scipy, see rodsweep.model.linalg
+    idx = np.flatnonzero(free)
+    R, Jm = jacobian3d(scene, u, F=F, **kw)
+    du = np.zeros(u.shape[0])
+    try:
+        du[idx] = spla.spsolve(Jm.tocsc()[idx][:, idx].tocsc(), -R[idx])
+    except RuntimeError:
+        return None
+    return du
 
 
 # ------------------------------------------------------------------------------ spectrum

@@ -18,7 +18,7 @@ from numba.core.dispatcher import Dispatcher
 from rodsweep.limits import warm_up_parts
 from rodsweep.model.kernels import rod2d as K
 from rodsweep.model.kernels import rod3d as K3
-from rodsweep.model.rod3d import State3D, jacobian3d, straight_state3d
+from rodsweep.model.rod3d import State3D, newton_static3d, straight_state3d
 from rodsweep.model.scene import Scene, paper_scene
 from rodsweep.model.solver import Solver
 from rodsweep.model.state import (State, energies, internal_forces, kernel_arrays, layout,
@@ -236,7 +236,8 @@ def warm_up(*, points=None, model: str = "planar", extra=None) -> WarmUp:
     unless ``points`` (the sweep's point dicts) are given and every one has ``method: linear``:
     a linear-stability sweep never integrates, and compiling the integrator is most of a cold
     warm-up. ``model`` (the study's ``model`` key): anything but ``planar`` also warms the 3D
-    kernels (``rod3d.assemble`` through :func:`rodsweep.model.rod3d.jacobian3d`, and
+    kernels (``rod3d.assemble`` and ``band_solve`` through
+    :func:`rodsweep.model.rod3d.newton_static3d`, and
     ``rod3d.run``), which the out-of-plane checks and the 3D runs use. ``extra``: ``(name,
     function)`` of a study's own kernels, called inside the same measurement (the ``cycles``
     study's periodic-orbit kernels)."""
@@ -254,7 +255,7 @@ def warm_up(*, points=None, model: str = "planar", extra=None) -> WarmUp:
             integrate(sc, st, solver=Solver(n_elements=4), t_end=0.02, save_dt=0.01)
         if three_d:
             s3 = straight_state3d(sc, 4)
-            jacobian3d(sc, s3.u, **kw3d(sc))
+            newton_static3d(sc, s3.u, **kw3d(sc))   # rod3d.assemble and band_solve
             integrate3d(sc, s3, solver=Solver(n_elements=4), t_end=0.02, save_dt=0.01)
         if extra is not None:
             extra[1]()

@@ -32,29 +32,15 @@ def lift(scene: Scene, u2d: np.ndarray, F: float | None = None, *, tol: float = 
          max_it: int = 30) -> np.ndarray:
     """The 3D model's planar static state next to the rod2d state ``u2d`` at force ``F``
     (default scene.F): embedded, then Newton on the in-plane block of the 3D residual with the
-    out-of-plane unknowns held at 0. The reflection z -> -z makes the out-of-plane residual
-    vanish identically at planar states, and the in-plane block has no symmetry mode (the 3D
-    static Jacobian of a round FF or PF rod is singular: the state can turn about the chord)."""
-    import scipy.sparse.linalg as spla  # noqa: PLC0415 - lazy scipy, see rodsweep.model.linalg
+    out-of-plane unknowns held at 0 (:func:`rodsweep.model.rod3d.newton_static3d`, planar).
+    The reflection z -> -z makes the out-of-plane residual vanish identically at planar
+    states, and the in-plane block has no symmetry mode (the 3D static Jacobian of a round FF
+    or PF rod is singular: the state can turn about the chord)."""
     N = (u2d.shape[0] - 2) // 5
-    kw = kw3d(scene)
-    u = R3.embed_planar(u2d, N)
-    even, _ = R3._blocks(scene, u, **kw)
-    idx = np.flatnonzero(even)
-    qm = R3.q_mask(N)
-    pos = qm & ((np.arange(u.shape[0]) - 2) % R3.K.BLK < 3)
-    L = scene.rod.L
-    for _ in range(max_it):
-        R, J = R3.jacobian3d(scene, u, F=F, **kw)
-        J = J.tocsc()[idx][:, idx]
-        du = spla.spsolve(J.tocsc(), -R[idx])
-        if not np.all(np.isfinite(du)):
-            break
-        u[idx] += du
-        step = np.zeros_like(u)
-        step[idx] = du
-        if max(np.abs(step[pos]).max() / L, np.abs(step[qm & ~pos]).max()) < tol:
-            return u
+    u, ok, _ = R3.newton_static3d(scene, R3.embed_planar(u2d, N), tol=tol, max_it=max_it, F=F,
+                                  planar=True, **kw3d(scene))
+    if ok:
+        return u
     raise BaseStateError("the planar state did not converge on the 3D discretization")
 
 
