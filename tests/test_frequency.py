@@ -14,6 +14,7 @@ from rodsweep.solve.frequency import ORDER_DT, ORDER_H, measure
 from rodsweep.schema import StudyFile
 from rodsweep.studies.frequency import run_point
 from rodsweep.model.solver import Solver
+from rodsweep.model.state import layout
 from rodsweep.model.scene import Perturbation, paper_scene
 
 
@@ -112,6 +113,18 @@ def test_coarse_walk_gives_the_states_of_a_fine_walk(bc, forces):
         else:
             assert np.max(np.abs(a - b)) < 1e-9
     assert fine.folds and len(coarse.F) < len(fine.F) / 4
+
+
+def test_walk_reaches_far_forces_on_a_branch_without_fold():
+    """The straight cantilever is the static state at every follower force (the load stays
+    along the tangent): the walk reaches F = 300 N/m, the paper's largest, and the state there
+    is straight (it ran out of points near 180 N/m with a limit of 400)."""
+    sc = paper_scene("cantilever", F=300.0, drag="morrison")
+    u0 = base_state(sc, 10).u
+    br = branches.branch_through(sc, u0, 300.0, cache=False)
+    assert br.F[-1] >= 300.0 and not br.folds and len(br.F) > 400
+    u = branches.state_at_force(sc, u0, 300.0, branch=br)
+    assert u is not None and np.max(np.abs(layout(u)["theta"])) < 1e-12
 
 
 def test_cached_branch_shared_by_threads_gives_the_same_points():

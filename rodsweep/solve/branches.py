@@ -284,6 +284,12 @@ def scene_key(scene: Scene, n_elements: int) -> str:
 #: before FF's fold at 12.058 N/m moves from 12.0529 to 12.0569 N/m, PF's (fold 9.23-9.25)
 #: from 9.2205 to 9.2189 N/m.
 WALK_MAX_DS = 8.0
+#: most points of a :func:`branch_through` walk. A walk that ends here leaves the F beyond it
+#: without a static state (``state_at_force`` None, a frequency point's start "base-at-F0" as
+#: if the branch had folded), so it is far beyond any paper scene: the cantilever to 300 N/m
+#: takes 684 points (0.12 s at N = 30, 0.25 s at N = 100); 400, the limit until the sixth
+#: session, ended it near 44 N/m with the old steps and near 180 N/m with WALK_MAX_DS.
+WALK_MAX_POINTS = 4000
 
 #: guards every per-process cache and the keys being made (the ``threads`` backend runs
 #: several points in one process)
@@ -335,7 +341,7 @@ def cached_base_state(scene: Scene, n_elements: int) -> Equilibrium:
     return Equilibrium(scene, eq.u.copy(), eq.iterations, dict(eq.info))
 
 
-def branch_through(scene: Scene, base_u: np.ndarray, F: float, *, max_points: int = 400,
+def branch_through(scene: Scene, base_u: np.ndarray, F: float, *, max_points: int = WALK_MAX_POINTS,
                   cache: bool = True) -> Branch:
     """The static branch from ``base_u`` (F = 0) walked until it passes ``F``, folds (the first
     fold ends it, as ``stop_at_fold``), stalls or holds ``max_points`` points; for
