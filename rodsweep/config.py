@@ -474,6 +474,10 @@ class Work:
 
 
 def _duration(s: float) -> str:
+    """A duration for the plan line, two significant digits below 10 s: 0.37 s, 1.5 s, 42 s,
+    3 min, 2.5 h."""
+    if s < 9.95:
+        return f"{s:.2g} s"
     if s < 90:
         return f"{s:.0f} s"
     if s < 5400:

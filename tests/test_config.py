@@ -240,3 +240,10 @@ def test_work_estimate_counts_steps_and_points():
     assert 0 < cyc.gil_s < cyc.cpu_s < big.cpu_s             # mostly the orbit kernels
     lin = parse_study("study: critical\nsweep: {slack: [0.1, 0.2]}\n").work()
     assert lin.steps_per_point == 0 and lin.cpu_s > 0       # eigenvalues, no time steps
+
+
+def test_plan_line_durations_keep_two_digits_below_ten_seconds():
+    """The quick start's 1.48 s estimate read "about 1 s" (rounded to whole seconds)."""
+    from rodsweep.config import _duration
+    assert [_duration(s) for s in (0.04, 1.48, 9.9, 10.4, 89.0, 200.0, 7200.0)] == \
+        ["0.04 s", "1.5 s", "9.9 s", "10 s", "89 s", "3 min", "2.0 h"]
