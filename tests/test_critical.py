@@ -387,3 +387,19 @@ def test_spectrum_and_static_newton_against_references(bc, slack, drag, F):
         if increment_error(du, sc.rod.L) < 1e-12:
             break
     assert ok and increment_error(ub - us, sc.rod.L) < 1e-10
+
+
+@pytest.mark.parametrize("bc, slack, drag, direction", [("FF", 0.3, "morrison", "towards-fixed"),
+                                                        ("PF", 0.1, "none", "towards-fixed"),
+                                                        ("FF", 0.05, "stokes", "away-from-fixed")])
+def test_fold_walks_checked_at_their_end_give_the_full_scan_onset(bc, slack, drag, direction):
+    """The fold path of onset() takes the spectrum of each fine walk at its last point before
+    the fold only (its first points lie between coarse points found stable): the same onset,
+    bracket and kind as the spectra of every fine point, with a fraction of the spectra."""
+    sc = paper_scene(bc, slack=slack, drag=drag, direction=direction)
+    u0 = base_state(sc, 20).u
+    quick = onset(sc, u0, F_max=60.0)
+    full = onset(sc, u0, F_max=60.0, scan_fold_walks=True)
+    assert quick.kind == full.kind == "fold"
+    assert (quick.F, quick.F_lo, quick.F_hi) == (full.F, full.F_lo, full.F_hi)
+    assert quick.evaluations < 0.5 * full.evaluations

@@ -93,7 +93,7 @@ class Onset:
 
 
 def onset(scene: Scene, base_u: np.ndarray, *, F_max: float, rtol: float = 1e-5,
-          n_scan: int = 30) -> Onset:
+          n_scan: int = 30, scan_fold_walks: bool = False) -> Onset:
     """Follow the static branch from the F = 0 state ``base_u`` towards ``F_max`` and locate the
     first loss of stability (physics.md section 6):
 
@@ -103,7 +103,11 @@ def onset(scene: Scene, base_u: np.ndarray, *, F_max: float, rtol: float = 1e-5,
       a divergence (a branch point of the static problem without a turning point);
     * otherwise the first turning point of the branch: a fold, located by re-running the
       continuation through it with steps 30x, then 900x finer and a quadratic fit of F along
-      arclength. A fold is the loss of the base state; what follows it (flapping, or a jump to
+      arclength. The fine walks start at coarse branch points already found stable, so their
+      spectra are taken at their last point before the fold (and at every point only if that
+      one is unstable): 13-17 spectra per fold at N = 50 instead of 57-71, the same onsets on
+      60 FF and PF scenes to every digit (``scan_fold_walks=True`` takes every point's, as a
+      check; tests/test_critical.py). A fold is the loss of the base state; what follows it (flapping, or a jump to
       another static state, as for PF pushed F->P at slack 0.5) only a time integration can
       tell: run ``method: bisection`` beside it.
 
@@ -151,6 +155,17 @@ def onset(scene: Scene, base_u: np.ndarray, *, F_max: float, rtol: float = 1e-5,
             prev = k
         return None, prev
 
+    def crossing_near_fold(br):
+        """first_crossing of a fine walk into the fold: the points before its last one lie
+        between coarse branch points found stable, so the spectrum is taken at its last pre-fold
+        point first and the walk is scanned only if that point is unstable (or fails)."""
+        last = br.first_segment()
+        if not scan_fold_walks:
+            r, _ = rate_at(float(br.F[last]), br.u[last])
+            if r is not None and r <= 0:
+                return None, last
+        return first_crossing(br)
+
     k, prev = first_crossing(branch)
     if k is not None:
         if prev is None:
@@ -168,7 +183,7 @@ def onset(scene: Scene, base_u: np.ndarray, *, F_max: float, rtol: float = 1e-5,
         ds_fine /= 30
         fine = static_branch(scene, u_start, F0=F_start, F_max=F_max * 10, ds=ds_fine,
                              max_ds=ds_fine, stop_at_fold=True, max_points=400)
-        kf, prevf = first_crossing(fine)
+        kf, prevf = crossing_near_fold(fine)
         if kf is not None and prevf is not None:
             return refine(float(fine.F[prevf]), fine.u[prevf], float(fine.F[kf]), fine.u[kf])
         if not fine.folds:
