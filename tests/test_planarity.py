@@ -203,3 +203,17 @@ def test_3d_model_with_bisection_is_refused_when_read():
     with pytest.raises(ConfigError, match=r"x.yaml:2:8: model: .*use model: planar for method: bisection"):
         parse_study("study: critical\nmodel: 3d\nsweep: {method: [linear, bisection]}\n", source="x.yaml")
     assert parse_study("study: critical\nmodel: auto\nsweep: {method: linear}\n").model.model == "auto"
+
+
+@pytest.mark.parametrize("bc, slack", [("PF", 0.1), ("FF", 0.3)])
+def test_oop_fold_walks_checked_at_their_end_give_the_full_scan_onset(bc, slack):
+    """oop_onset's fine walks into the fold are checked at their last point with a 3D state
+    first (PF 0.1: stable there, no onset; FF 0.3: a lateral divergence just before the fold,
+    found by the scan that follows): the same onset as the spectra of every fine point."""
+    sc = paper_scene(bc, slack=slack, drag="morrison")
+    u0 = base_state(sc, 12).u
+    quick = oop_onset(sc, u0, F_max=60.0)
+    full = oop_onset(sc, u0, F_max=60.0, scan_fold_walks=True)
+    assert (quick.kind, quick.F_searched) == (full.kind, full.F_searched)
+    assert quick.F == full.F or (math.isnan(quick.F) and math.isnan(full.F))
+    assert quick.kind == ("none" if bc == "PF" else "divergence")

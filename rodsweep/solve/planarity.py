@@ -83,7 +83,7 @@ class OopOnset:
 
 
 def oop_onset(scene: Scene, base_u: np.ndarray, *, F_max: float, rtol: float = 1e-5,
-              n_scan: int = 30) -> OopOnset:
+              n_scan: int = 30, scan_fold_walks: bool = False) -> OopOnset:
     """Walk the planar static branch from the F = 0 state ``base_u`` to ``F_max`` (or its first
     fold) and locate the first out-of-plane loss of stability: bracketed between branch points,
     then Brent's method on the growth rate to ``rtol``. Out-of-plane (lateral) buckling of a
@@ -91,7 +91,10 @@ def oop_onset(scene: Scene, base_u: np.ndarray, *, F_max: float, rtol: float = 1
     none, its last stretch before the fold is re-walked with steps 30x, then 900x finer (as
     :func:`rodsweep.solve.stability.onset` locates the fold). Near the fold the 3D
     discretization's own planar branch ends O(h^2) earlier than rod2d's; points past it count as
-    missing, not as unstable."""
+    missing, not as unstable. Each fine walk starts at a coarse point found stable, so it is
+    checked first at its last point that has a 3D state, and scanned point by point only if that
+    one is unstable (``scan_fold_walks=True`` scans every point, as a check; the same onsets,
+    tests/test_planarity.py)."""
     ds = max(F_max / scene.rod.force_scale / n_scan, 0.05)
     tol = _rate_tol(scene)
     evals = 0
@@ -134,6 +137,18 @@ def oop_onset(scene: Scene, base_u: np.ndarray, *, F_max: float, rtol: float = 1
                             past.omega if hopf else float("nan"), F_max, evals), prev
         return None, prev
 
+    def scan_fine(branch):
+        """scan() of a fine walk, after its last point with a 3D state is found stable or not."""
+        if not scan_fold_walks:
+            for k in range(branch.first_segment(), 0, -1):
+                res = check(float(branch.F[k]), branch.u[k])
+                if res is None:
+                    continue
+                if res.growth <= tol:
+                    return None, k
+                break
+        return scan(branch, False)
+
     branch = static_branch(scene, base_u, F_max=F_max, ds=ds, max_ds=ds, stop_at_fold=True)
     found, last_ok = scan(branch, True)
     ds_fine = ds
@@ -146,7 +161,7 @@ def oop_onset(scene: Scene, base_u: np.ndarray, *, F_max: float, rtol: float = 1
         ds_fine /= 30
         branch = static_branch(scene, branch.u[k0], F0=float(branch.F[k0]), F_max=F_max * 10,
                                ds=ds_fine, max_ds=ds_fine, stop_at_fold=True, max_points=400)
-        found, last_ok = scan(branch, False)
+        found, last_ok = scan_fine(branch)
     if found is not None:
         return found
     return OopOnset("none", float("nan"), float("nan"), float(branch.F.max()), evals)
