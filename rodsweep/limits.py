@@ -67,8 +67,9 @@ OOP_POINT_S, OOP_EXPONENT = 1.35, 2.0
 #: seconds of one linear-stability point (FF / PF, slack 0.1-0.3, Morrison) at N = 50 and the
 #: exponent of its growth with N (0.46-0.60 s per quick-start point after the banded
 #: continuation; 0.67x that with the QR null space, the dense Jacobians from the band and the
-#: banded static Newton, interleaved A/B on the quick start: docs/performance.md section 6.10)
-LINEAR_POINT_S, LINEAR_EXPONENT = 0.37, 1.0
+#: banded static Newton, docs/performance.md section 6.10; 0.14-0.30 s, median 0.24 s, since a
+#: fold's fine walks take the spectrum at their end only, section 6.11)
+LINEAR_POINT_S, LINEAR_EXPONENT = 0.24, 1.0
 #: seconds of one basestate point at N = 200 and the exponent in N (measured: 0.40 s at N = 200,
 #: 0.145 s at N = 100)
 BASESTATE_POINT_S, BASESTATE_EXPONENT = 0.4, 1.5
