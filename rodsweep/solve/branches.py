@@ -341,8 +341,8 @@ def cached_base_state(scene: Scene, n_elements: int) -> Equilibrium:
     return Equilibrium(scene, eq.u.copy(), eq.iterations, dict(eq.info))
 
 
-def branch_through(scene: Scene, base_u: np.ndarray, F: float, *, max_points: int = WALK_MAX_POINTS,
-                  cache: bool = True) -> Branch:
+def branch_through(scene: Scene, base_u: np.ndarray, F: float, *,
+                   max_points: int = WALK_MAX_POINTS, cache: bool = True) -> Branch:
     """The static branch from ``base_u`` (F = 0) walked until it passes ``F``, folds (the first
     fold ends it, as ``stop_at_fold``), stalls or holds ``max_points`` points; for
     :func:`state_at_force`. Walks are cached per scene without F, N and ``base_u``, and resumed

@@ -107,9 +107,9 @@ def onset(scene: Scene, base_u: np.ndarray, *, F_max: float, rtol: float = 1e-5,
       spectra are taken at their last point before the fold (and at every point only if that
       one is unstable): 13-17 spectra per fold at N = 50 instead of 57-71, the same onsets on
       60 FF and PF scenes to every digit (``scan_fold_walks=True`` takes every point's, as a
-      check; tests/test_critical.py). A fold is the loss of the base state; what follows it (flapping, or a jump to
-      another static state, as for PF pushed F->P at slack 0.5) only a time integration can
-      tell: run ``method: bisection`` beside it.
+      check; tests/test_critical.py). A fold is the loss of the base state; what follows it
+      (flapping, or a jump to another static state, as for PF pushed F->P at slack 0.5) only a
+      time integration can tell: run ``method: bisection`` beside it.
 
     Neutral modes of undamped rods sit on the imaginary axis; real parts below 1e-7 / T
     (T = sqrt(m L^4/EI)) count as zero.
