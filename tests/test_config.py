@@ -243,7 +243,7 @@ def test_work_estimate_counts_steps_and_points():
 
 
 def test_plan_line_durations_keep_two_digits_below_ten_seconds():
-    """The quick start's 1.48 s estimate read "about 1 s" (rounded to whole seconds)."""
+    """Estimates below 10 s keep two digits (a 1.48 s estimate used to read "about 1 s")."""
     from rodsweep.config import _duration
     assert [_duration(s) for s in (0.04, 1.48, 9.9, 10.4, 89.0, 200.0, 7200.0)] == \
         ["0.04 s", "1.5 s", "9.9 s", "10 s", "89 s", "3 min", "2.0 h"]
