@@ -110,11 +110,12 @@ def oop_onset(scene: Scene, base_u: np.ndarray, *, F_max: float, rtol: float = 1
         except BaseStateError:   # past the 3D discretization's own fold (O(h^2) before rod2d's)
             return None
 
-    def scan(branch, first):
-        """(onset or None, index of the last stable point)."""
+    def scan(branch, first, known=None):
+        """(onset or None, index of the last stable point); ``known``: checks already made at
+        some of its points, by index."""
         prev = None
         for k in range(branch.first_segment() + 1):
-            res = check(float(branch.F[k]), branch.u[k])
+            res = known[k] if known and k in known else check(float(branch.F[k]), branch.u[k])
             if res is None:
                 continue
             if res.growth <= tol:
@@ -139,15 +140,16 @@ def oop_onset(scene: Scene, base_u: np.ndarray, *, F_max: float, rtol: float = 1
 
     def scan_fine(branch):
         """scan() of a fine walk, after its last point with a 3D state is found stable or not."""
+        known = {}
         if not scan_fold_walks:
             for k in range(branch.first_segment(), 0, -1):
-                res = check(float(branch.F[k]), branch.u[k])
+                res = known[k] = check(float(branch.F[k]), branch.u[k])
                 if res is None:
                     continue
                 if res.growth <= tol:
                     return None, k
                 break
-        return scan(branch, False)
+        return scan(branch, False, known)
 
     branch = static_branch(scene, base_u, F_max=F_max, ds=ds, max_ds=ds, stop_at_fold=True)
     found, last_ok = scan(branch, True)

@@ -143,11 +143,12 @@ def onset(scene: Scene, base_u: np.ndarray, *, F_max: float, rtol: float = 1e-5,
         return Onset(kind, Fc, Fc * (1 - rtol), Fc * (1 + rtol),
                      abs(mu.imag) if kind == "hopf" else float("nan"), F_max, linear_drag, evals)
 
-    def first_crossing(br):
-        """(k, rate) of the first pre-fold branch point with a positive rate, or (None, ...)."""
+    def first_crossing(br, known=None):
+        """(k, rate) of the first pre-fold branch point with a positive rate, or (None, ...);
+        ``known``: rates already computed at some of its points, by index."""
         prev = None
         for k in range(br.first_segment() + 1):
-            r, _ = rate_at(float(br.F[k]), br.u[k])
+            r = known[k] if known and k in known else rate_at(float(br.F[k]), br.u[k])[0]
             if r is None:
                 continue
             if r > 0:
@@ -160,11 +161,12 @@ def onset(scene: Scene, base_u: np.ndarray, *, F_max: float, rtol: float = 1e-5,
         between coarse branch points found stable, so the spectrum is taken at its last pre-fold
         point first and the walk is scanned only if that point is unstable (or fails)."""
         last = br.first_segment()
-        if not scan_fold_walks:
-            r, _ = rate_at(float(br.F[last]), br.u[last])
-            if r is not None and r <= 0:
-                return None, last
-        return first_crossing(br)
+        if scan_fold_walks:
+            return first_crossing(br)
+        r, _ = rate_at(float(br.F[last]), br.u[last])
+        if r is not None and r <= 0:
+            return None, last
+        return first_crossing(br, {last: r})
 
     k, prev = first_crossing(branch)
     if k is not None:
